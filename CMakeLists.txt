@@ -1,0 +1,44 @@
+# SiGran: a 3D DEM virtual laboratory for geotechnical tests.
+# Builds the library (src/sigran), the command-line program (apps/), tests (tests/) and benchmarks (bench/).
+cmake_minimum_required(VERSION 3.25)
+project(sigran VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SIGRAN_WERROR "Treat warnings as errors" OFF)
+option(SIGRAN_BUILD_TESTS "Build the test suite" ON)
+option(SIGRAN_BUILD_BENCH "Build the benchmarks" ON)
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(fmt REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
+
+add_library(sigran_warnings INTERFACE)
+target_compile_options(sigran_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(SIGRAN_WERROR)
+  target_compile_options(sigran_warnings INTERFACE -Werror)
+endif()
+
+file(GLOB_RECURSE SIGRAN_SOURCES CONFIGURE_DEPENDS src/sigran/*.cpp)
+add_library(sigran ${SIGRAN_SOURCES})
+target_include_directories(sigran PUBLIC src)
+target_link_libraries(sigran PUBLIC OpenMP::OpenMP_CXX fmt::fmt PkgConfig::TOMLPP PRIVATE sigran_warnings)
+target_compile_definitions(sigran PUBLIC TOML_EXCEPTIONS=1)
+
+add_executable(sigran_cli apps/sigran.cpp)
+set_target_properties(sigran_cli PROPERTIES OUTPUT_NAME sigran)
+target_include_directories(sigran_cli PRIVATE ${CLI11_INCLUDE_DIR})
+target_link_libraries(sigran_cli PRIVATE sigran sigran_warnings)
+
+if(SIGRAN_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SIGRAN_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,106 @@
+// The complete contact law of physics.md, composed from its sub-models (one header each):
+//   hertz_normal.hpp, viscous_damping.hpp, mindlin_tangential.hpp, rolling_resistance.hpp.
+// A stateless kernel: (pair parameters, contact geometry, history&) -> forces, torques and the energy
+// dissipated this step. It knows nothing of neighbour lists, walls, files or threads.
+//
+// Conventions: n points from j (or the wall) to i; v_rel is the velocity of i's contact point relative
+// to j's; the force returned acts on i and its opposite on j. Torques: T_i = -R_i (n x F_t) and
+// T_j = -R_j (n x F_t) (both contact points sit on the segment between the centres, so the lever arms
+// -R_i n and +R_j n carry F_t and -F_t into the same sense; physics.md prints T_j with the opposite sign,
+// which would not conserve angular momentum). Sliding: when the trial spring force exceeds mu_s F_cn
+// it is scaled onto that limit and the contact transmits exactly Coulomb friction (no tangential
+// damping on top), the energy removed from the spring is booked as sliding dissipation.
+#pragma once
+
+#include <cmath>
+
+#include "sigran/contact/hertz_normal.hpp"
+#include "sigran/contact/mindlin_tangential.hpp"
+#include "sigran/contact/rolling_resistance.hpp"
+#include "sigran/contact/viscous_damping.hpp"
+#include "sigran/core/material.hpp"
+
+namespace sigran {
+
+struct ContactGeometry {
+  Vec3 normal;               // unit vector from j to i
+  double overlap = 0.0;      // m, > 0
+  Vec3 v_rel;                // m/s, contact-point velocity of i relative to j
+  Vec3 w_rel;                // rad/s, w_i - w_j (wall: w_i)
+  double r_eff = 0.0;        // R*, m
+  double m_eff = 0.0;        // m*, kg
+  double inertia_eff = 0.0;  // I*, kg m^2
+};
+
+struct ContactForces {
+  Vec3 force;                     // N, on i
+  Vec3 n_cross_ft;                // N, n x F_t; torque on i is -R_i times it, on j -R_j times it
+  Vec3 rolling_torque;            // N m, on i (opposite on j)
+  double elastic_normal = 0.0;    // N, |F_cn|
+  double normal = 0.0;            // N, F_cn + F_dn clamped at zero
+  double dissipated_sliding = 0.0;  // J this step
+  double dissipated_damping = 0.0;  // J this step (normal + tangential)
+  double dissipated_rolling = 0.0;  // J this step
+  bool sliding = false;
+};
+
+inline ContactForces contact_force(const PairParams& p, const ContactGeometry& g, TangentialHistory& h,
+                                   double dt) {
+  ContactForces out;
+  const Vec3& n = g.normal;
+  const double dn = g.overlap;
+
+  // Normal: Hertz spring + viscous damping, never attractive.
+  const double kn = hertz::stiffness_coefficient(p.effective_youngs, g.r_eff);
+  const double fn_el = hertz::elastic_force(kn, dn);
+  const double ks = fn_el / dn;
+  const double vn = dot(g.v_rel, n);
+  const double cn = damping::coefficient(p.damping_ratio_normal, g.m_eff, ks);
+  double fn = fn_el - cn * vn;
+  if (fn < 0.0) fn = 0.0;
+  const double fn_damp = fn - fn_el;  // the damping force actually applied
+  out.elastic_normal = fn_el;
+  out.normal = fn;
+
+  // Tangential: Mindlin spring with history, viscous damping, Coulomb limit.
+  const Vec3 vt = g.v_rel - vn * n;
+  const double kt = mindlin::stiffness(p.effective_shear, g.r_eff, dn);
+  const Vec3 spring = mindlin::carried_spring_force(h, n, kt) - (kt * dt) * vt;
+  const double limit = p.sliding_friction * fn_el;
+  const double spring2 = norm2(spring);
+  Vec3 ft;
+  double ft_damp_power = 0.0;
+  if (spring2 > limit * limit) {
+    const double spring_mag = std::sqrt(spring2);
+    h.spring_force = (limit / spring_mag) * spring;
+    ft = h.spring_force;
+    out.sliding = true;
+    out.dissipated_sliding = (spring2 - limit * limit) / (2.0 * kt);
+  } else {
+    h.spring_force = spring;
+    const double ct = damping::coefficient(p.damping_ratio_tangential, g.m_eff, kt);
+    ft = spring - ct * vt;
+    ft_damp_power = ct * norm2(vt);
+  }
+  h.stiffness = kt;
+
+  out.force = fn * n + ft;
+  out.n_cross_ft = cross(n, ft);
+  out.dissipated_damping = (-fn_damp * vn + ft_damp_power) * dt;
+
+  const rolling::Result roll = rolling::resistance(p.rolling_friction, fn_el, g.w_rel, g.inertia_eff, dt);
+  out.rolling_torque = roll.torque_on_i;
+  out.dissipated_rolling = roll.dissipated;
+  return out;
+}
+
+// Stored elastic energy of a contact: normal 2/5 K_n dn^(5/2) + tangential |F_ct|^2 / (2 k_t).
+inline double contact_elastic_energy(const PairParams& p, double r_eff, double overlap,
+                                     const TangentialHistory& h) {
+  const double kn = hertz::stiffness_coefficient(p.effective_youngs, r_eff);
+  double e = hertz::elastic_energy(kn, overlap);
+  if (h.stiffness > 0.0) e += norm2(h.spring_force) / (2.0 * h.stiffness);
+  return e;
+}
+
+}  // namespace sigran

@@ -1,0 +1,39 @@
+// Mindlin tangential spring with history (seed eq. 5), incremental form of physics.md:
+//   k_t = 8 G* sqrt(R* dn); dF = -k_t v_t dt; the stored force is carried onto the current tangent plane
+//   every step (projected, magnitude kept) and rescaled by k_t(new)/k_t(old) when the overlap decreases,
+//   so that loading-unloading cycles of an elastic contact neither create nor destroy energy.
+// History layout: the stored spring force and the k_t of the previous step (0 = fresh contact).
+#pragma once
+
+#include <cmath>
+
+#include "sigran/core/vec3.hpp"
+
+namespace sigran {
+
+struct TangentialHistory {
+  Vec3 spring_force;       // N, F_ct of the last step
+  double stiffness = 0.0;  // N/m, k_t of the last step; 0 means the contact is new
+};
+
+namespace mindlin {
+
+inline double stiffness(double effective_shear, double r_eff, double overlap) {
+  return 8.0 * effective_shear * std::sqrt(r_eff * overlap);
+}
+
+// Carries the stored force onto the plane normal to n and applies the unloading rescale.
+inline Vec3 carried_spring_force(const TangentialHistory& h, const Vec3& n, double kt) {
+  if (h.stiffness == 0.0) return {};
+  Vec3 f = h.spring_force;
+  const double before2 = norm2(f);
+  if (before2 == 0.0) return f;
+  f -= dot(f, n) * n;
+  const double after2 = norm2(f);
+  if (after2 > 0.0) f *= std::sqrt(before2 / after2);
+  if (kt < h.stiffness) f *= kt / h.stiffness;
+  return f;
+}
+
+}  // namespace mindlin
+}  // namespace sigran

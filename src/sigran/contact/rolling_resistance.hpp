@@ -1,0 +1,30 @@
+// Constant-torque rolling resistance (seed eq. 2): M_i = -mu_r |F_cn| w_r / |w_r|, w_r = w_i - w_j,
+// mu_r a length (m). The magnitude is capped at I* |w_r| / dt (I* = I_i I_j / (I_i + I_j)): that torque
+// alone brings the relative rotation exactly to rest over one step of the kick-drift-kick integrator,
+// so the torque can never reverse w_r and chatter around zero.
+#pragma once
+
+#include <cmath>
+
+#include "sigran/core/vec3.hpp"
+
+namespace sigran::rolling {
+
+struct Result {
+  Vec3 torque_on_i;        // N m; -torque_on_i acts on j
+  double dissipated = 0.0;  // J over this step
+};
+
+inline Result resistance(double mu_r, double elastic_normal_force, const Vec3& w_rel, double inertia_eff,
+                         double dt) {
+  Result r;
+  const double w2 = norm2(w_rel);
+  if (mu_r <= 0.0 || w2 == 0.0) return r;
+  const double w = std::sqrt(w2);
+  const double magnitude = std::fmin(mu_r * elastic_normal_force, inertia_eff * w / dt);
+  r.torque_on_i = (-magnitude / w) * w_rel;
+  r.dissipated = magnitude * w * dt;
+  return r;
+}
+
+}  // namespace sigran::rolling

@@ -1,0 +1,53 @@
+// Pair table: effective moduli (physics.md) and damping ratios for every material pair.
+#include "sigran/core/material.hpp"
+
+#include <stdexcept>
+
+#include "sigran/contact/restitution.hpp"
+
+namespace sigran {
+
+PairTable::PairTable(std::vector<Material> materials)
+    : materials_(std::move(materials)), count_(static_cast<int>(materials_.size())) {
+  for (auto& m : materials_)
+    if (m.shear_modulus <= 0.0) m.shear_modulus = m.youngs_modulus / (2.0 * (1.0 + m.poisson_ratio));
+  params_.resize(static_cast<std::size_t>(count_) * count_);
+  for (int a = 0; a < count_; ++a)
+    for (int b = 0; b < count_; ++b) set(a, b, PairInput{});
+}
+
+void PairTable::set(int a, int b, const PairInput& in) {
+  const Material& ma = materials_.at(a);
+  const Material& mb = materials_.at(b);
+  PairParams p;
+  p.effective_youngs = 1.0 / ((1.0 - ma.poisson_ratio * ma.poisson_ratio) / ma.youngs_modulus +
+                              (1.0 - mb.poisson_ratio * mb.poisson_ratio) / mb.youngs_modulus);
+  p.effective_shear = 1.0 / ((2.0 - ma.poisson_ratio) / ma.shear_modulus +
+                             (2.0 - mb.poisson_ratio) / mb.shear_modulus);
+  p.sliding_friction = in.sliding_friction;
+  p.rolling_friction = in.rolling_friction;
+  switch (in.damping) {
+    case DampingModel::DampingRatio:
+      p.damping_ratio_normal = p.damping_ratio_tangential = in.damping_ratio;
+      break;
+    case DampingModel::RestitutionHertz:
+      p.damping_ratio_normal = p.damping_ratio_tangential = damping_ratio_from_restitution(in.restitution);
+      break;
+    case DampingModel::RestitutionLiggghts: {
+      const DampingRatios r = liggghts_damping_ratios(in.restitution);
+      p.damping_ratio_normal = r.normal;
+      p.damping_ratio_tangential = r.tangential;
+      break;
+    }
+  }
+  params_[a * count_ + b] = p;
+  params_[b * count_ + a] = p;
+}
+
+int PairTable::find(const std::string& name) const {
+  for (int i = 0; i < count_; ++i)
+    if (materials_[i].name == name) return i;
+  return -1;
+}
+
+}  // namespace sigran

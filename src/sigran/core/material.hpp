@@ -1,0 +1,61 @@
+// Materials (elastic constants, density) and the per-pair contact parameters derived from them.
+// The pair table is computed once at set-up so that the contact loop only indexes a flat array.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace sigran {
+
+struct Material {
+  std::string name;
+  double youngs_modulus = 0.0;  // Pa
+  double shear_modulus = 0.0;   // Pa (given, or E / (2 (1 + nu)))
+  double poisson_ratio = 0.0;
+  double density = 0.0;  // kg/m^3
+};
+
+// How the viscous damping of a pair is set.
+enum class DampingModel {
+  DampingRatio,          // beta given directly (seed eq. 4: beta = 1)
+  RestitutionHertz,      // e given; beta from the exact damped-Hertz mapping (see restitution.hpp)
+  RestitutionLiggghts,   // e given; beta from LIGGGHTS's hertz mapping (linear-spring formula)
+};
+
+struct PairInput {
+  double sliding_friction = 0.0;  // mu_s
+  double rolling_friction = 0.0;  // mu_r, a length in m
+  DampingModel damping = DampingModel::DampingRatio;
+  double damping_ratio = 0.0;  // beta, when damping == DampingRatio
+  double restitution = 1.0;    // e, when damping is restitution-based
+};
+
+// Derived constants of one (material a, material b) pair.
+struct PairParams {
+  double effective_youngs = 0.0;  // E*, Pa
+  double effective_shear = 0.0;   // G*, Pa
+  double sliding_friction = 0.0;
+  double rolling_friction = 0.0;  // m
+  double damping_ratio_normal = 0.0;      // beta_n (c_n = 2 beta_n sqrt(m* k_s))
+  double damping_ratio_tangential = 0.0;  // beta_t (c_t = 2 beta_t sqrt(m* k_t)); = beta_n but for LIGGGHTS mapping
+};
+
+class PairTable {
+ public:
+  PairTable() = default;
+  explicit PairTable(std::vector<Material> materials);
+
+  void set(int a, int b, const PairInput& in);
+  const PairParams& operator()(int a, int b) const { return params_[a * count_ + b]; }
+  const Material& material(int a) const { return materials_[a]; }
+  const std::vector<Material>& materials() const { return materials_; }
+  int count() const { return count_; }
+  int find(const std::string& name) const;  // -1 when unknown
+
+ private:
+  std::vector<Material> materials_;
+  std::vector<PairParams> params_;
+  int count_ = 0;
+};
+
+}  // namespace sigran

@@ -1,0 +1,89 @@
+// Rigid walls: finite rectangular faces with a thickness behind them (a thin box), so that the halves
+// of a split box have lips and edges that particles cannot slip past.
+// The face is the rectangle centred at `center`, spanned by unit axes u and v (half extents half_u,
+// half_v), facing along n = u x v; the solid occupies 0 >= (x - center).n >= -thickness.
+// A wall moves by translation only: fixed, at a prescribed velocity, or under a controller that sets its
+// velocity every step from the force it measures (the platen servo plugs in here).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "sigran/core/vec3.hpp"
+
+namespace sigran {
+
+struct Wall;
+
+// Sets a wall's velocity once per step from its state (measured force, position, time).
+class WallController {
+ public:
+  virtual ~WallController() = default;
+  virtual Vec3 velocity(const Wall& wall, double time, double dt) = 0;
+};
+
+// Velocity-limited proportional force servo along the wall normal: it drives the force that particles
+// exert on the wall along -n towards `target_force` (N), with speed gain (m/s per N) and a speed cap.
+class ForceServo final : public WallController {
+ public:
+  ForceServo(double target_force, double gain, double max_speed)
+      : target_force_(target_force), gain_(gain), max_speed_(max_speed) {}
+  Vec3 velocity(const Wall& wall, double time, double dt) override;
+  double target_force() const { return target_force_; }
+
+ private:
+  double target_force_, gain_, max_speed_;
+};
+
+enum class WallMotion { Fixed, Velocity, Controlled };
+
+struct Wall {
+  std::string name;
+  Vec3 center, u{1, 0, 0}, v{0, 1, 0}, n{0, 0, 1};
+  double half_u = 0.0, half_v = 0.0, thickness = 0.0;  // m
+  int material = 0;
+  WallMotion motion = WallMotion::Fixed;
+  Vec3 velocity;  // m/s, current
+  std::shared_ptr<WallController> controller;
+
+  // Measured each step: force and torque (about `center`) that the particles exert on the wall.
+  Vec3 force_from_particles;
+  Vec3 torque_from_particles;
+  Vec3 displacement;  // m, since the start of the run
+  double work = 0.0;  // J, cumulative work of the wall on the particles
+};
+
+// Closest-point contact between a sphere and a wall's box. Returns false when they do not touch
+// within `margin` (the list-building skin); otherwise the unit normal (wall -> sphere) and overlap.
+inline bool wall_contact(const Wall& w, const Vec3& x, double radius, double margin, Vec3& normal,
+                         double& overlap) {
+  const Vec3 d = x - w.center;
+  const double a = dot(d, w.u), b = dot(d, w.v), h = dot(d, w.n);
+  const double ca = a < -w.half_u ? -w.half_u : (a > w.half_u ? w.half_u : a);
+  const double cb = b < -w.half_v ? -w.half_v : (b > w.half_v ? w.half_v : b);
+  const double ch = h > 0.0 ? 0.0 : (h < -w.thickness ? -w.thickness : h);
+  const Vec3 gap = (a - ca) * w.u + (b - cb) * w.v + (h - ch) * w.n;
+  const double dist2 = norm2(gap);
+  if (dist2 > (radius + margin) * (radius + margin)) return false;
+  if (dist2 > 0.0) {
+    const double dist = std::sqrt(dist2);
+    normal = (1.0 / dist) * gap;
+    overlap = radius - dist;
+    return true;
+  }
+  // Centre inside the solid: push out through the nearest face.
+  double depth = -h;
+  normal = w.n;
+  auto consider = [&](double dpt, const Vec3& nn) {
+    if (dpt < depth) { depth = dpt; normal = nn; }
+  };
+  consider(h + w.thickness, -w.n);
+  consider(w.half_u - a, w.u);
+  consider(a + w.half_u, -w.u);
+  consider(w.half_v - b, w.v);
+  consider(b + w.half_v, -w.v);
+  overlap = radius + depth;
+  return true;
+}
+
+}  // namespace sigran

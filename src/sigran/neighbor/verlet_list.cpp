@@ -1,0 +1,189 @@
+// Cell grid + half Verlet list with history transfer (see verlet_list.hpp).
+#include "sigran/neighbor/verlet_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace sigran {
+
+namespace {
+
+int thread_count() {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
+int thread_id() {
+#ifdef _OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+
+// Copies into `next` the history of entries already present in `prev` (both sorted by key).
+template <class KeyAt>
+void carry_row(const TangentialHistory* prev_hist, const int32_t* prev_keys, std::size_t prev_n,
+               TangentialHistory* next_hist, const int32_t* next_keys, std::size_t next_n) {
+  std::size_t a = 0;
+  for (std::size_t b = 0; b < next_n; ++b) {
+    while (a < prev_n && prev_keys[a] < next_keys[b]) ++a;
+    next_hist[b] = (a < prev_n && prev_keys[a] == next_keys[b]) ? prev_hist[a] : TangentialHistory{};
+  }
+}
+
+}  // namespace
+
+void NeighborList::build(const Particles& p, const Domain& domain, const std::vector<Wall>& wall_list,
+                         double skin) {
+  const auto n = static_cast<int32_t>(p.size());
+  ++builds;
+
+  // Grid: cells at least one largest cut-off wide.
+  double r_max = 0.0;
+  for (double r : p.radius) r_max = std::max(r_max, r);
+  const double cutoff = 2.0 * r_max + skin;
+  Vec3 lo, hi;
+  int dims[3];
+  for (int k = 0; k < 3; ++k) {
+    if (domain.periodic[k]) {
+      lo[k] = domain.lo[k];
+      hi[k] = domain.hi[k];
+    } else {
+      lo[k] = std::numeric_limits<double>::max();
+      hi[k] = std::numeric_limits<double>::lowest();
+      for (const Vec3& x : p.position) {
+        lo[k] = std::min(lo[k], x[k]);
+        hi[k] = std::max(hi[k], x[k]);
+      }
+      if (n == 0) lo[k] = hi[k] = 0.0;
+    }
+    const double extent = hi[k] - lo[k];
+    // Cap the cell count so that a blown-up run (one particle far away) cannot exhaust memory.
+    dims[k] = std::clamp(static_cast<int>(extent / cutoff), 1, 1024);
+  }
+  const double cell_w[3] = {(hi[0] - lo[0]) / dims[0], (hi[1] - lo[1]) / dims[1], (hi[2] - lo[2]) / dims[2]};
+  auto cell_coord = [&](const Vec3& x, int k) {
+    if (cell_w[k] <= 0.0) return 0;
+    const int c = static_cast<int>((x[k] - lo[k]) / cell_w[k]);
+    return std::clamp(c, 0, dims[k] - 1);
+  };
+  const std::size_t n_cells = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
+  cell_start_.assign(n_cells + 1, 0);
+  cell_of_.resize(n);
+  for (int32_t i = 0; i < n; ++i) {
+    const Vec3& x = p.position[i];
+    const int c = (cell_coord(x, 2) * dims[1] + cell_coord(x, 1)) * dims[0] + cell_coord(x, 0);
+    cell_of_[i] = c;
+    ++cell_start_[c + 1];
+  }
+  for (std::size_t c = 0; c < n_cells; ++c) cell_start_[c + 1] += cell_start_[c];
+  cell_particles_.resize(n);
+  {
+    std::vector<int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+    for (int32_t i = 0; i < n; ++i) cell_particles_[fill[cell_of_[i]]++] = i;
+  }
+
+  // Rows, built per thread over contiguous blocks of i, then concatenated in order.
+  const int threads = thread_count();
+  thread_rows_.resize(threads);
+  row_counts_.assign(n, 0);
+  const bool periodic = domain.any_periodic();
+#pragma omp parallel
+  {
+    std::vector<int32_t>& out = thread_rows_[thread_id()];
+    out.clear();
+    std::vector<int32_t> row;
+#pragma omp for schedule(static)
+    for (int32_t i = 0; i < n; ++i) {
+      row.clear();
+      const Vec3& xi = p.position[i];
+      const int ci[3] = {cell_coord(xi, 0), cell_coord(xi, 1), cell_coord(xi, 2)};
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            int c[3] = {ci[0] + dx, ci[1] + dy, ci[2] + dz};
+            bool inside = true;
+            for (int k = 0; k < 3; ++k) {
+              if (c[k] < 0 || c[k] >= dims[k]) {
+                if (domain.periodic[k]) c[k] = (c[k] + dims[k]) % dims[k];
+                else inside = false;
+              }
+            }
+            if (!inside) continue;
+            const int cell = (c[2] * dims[1] + c[1]) * dims[0] + c[0];
+            for (int32_t s = cell_start_[cell]; s < cell_start_[cell + 1]; ++s) {
+              const int32_t j = cell_particles_[s];
+              if (j <= i) continue;
+              Vec3 d = xi - p.position[j];
+              if (periodic) d = domain.minimum_image(d);
+              const double reach = p.radius[i] + p.radius[j] + skin;
+              if (norm2(d) < reach * reach) row.push_back(j);
+            }
+          }
+      std::sort(row.begin(), row.end());
+      row.erase(std::unique(row.begin(), row.end()), row.end());  // few periodic cells revisit a cell
+      row_counts_[i] = static_cast<int32_t>(row.size());
+      out.insert(out.end(), row.begin(), row.end());
+    }
+  }
+  next_.offsets.resize(n + 1);
+  next_.offsets[0] = 0;
+  for (int32_t i = 0; i < n; ++i) next_.offsets[i + 1] = next_.offsets[i] + row_counts_[i];
+  next_.neighbors.clear();
+  for (const auto& rows : thread_rows_) next_.neighbors.insert(next_.neighbors.end(), rows.begin(), rows.end());
+  next_.history.resize(next_.neighbors.size());
+
+  // Carry history row by row.
+  const bool have_prev = pairs.offsets.size() == static_cast<std::size_t>(n) + 1;
+#pragma omp parallel for schedule(static)
+  for (int32_t i = 0; i < n; ++i) {
+    const int32_t b0 = next_.offsets[i], b1 = next_.offsets[i + 1];
+    if (!have_prev) {
+      std::fill(next_.history.begin() + b0, next_.history.begin() + b1, TangentialHistory{});
+      continue;
+    }
+    const int32_t a0 = pairs.offsets[i], a1 = pairs.offsets[i + 1];
+    carry_row<void>(pairs.history.data() + a0, pairs.neighbors.data() + a0, a1 - a0,
+                    next_.history.data() + b0, next_.neighbors.data() + b0, b1 - b0);
+  }
+  std::swap(pairs, next_);
+
+  // Walls.
+  walls.resize(wall_list.size());
+  for (std::size_t w = 0; w < wall_list.size(); ++w) {
+    next_wall_.particles.clear();
+    Vec3 normal;
+    double overlap;
+    for (int32_t i = 0; i < n; ++i)
+      if (wall_contact(wall_list[w], p.position[i], p.radius[i], skin, normal, overlap))
+        next_wall_.particles.push_back(i);
+    next_wall_.history.resize(next_wall_.particles.size());
+    carry_row<void>(walls[w].history.data(), walls[w].particles.data(), walls[w].particles.size(),
+                    next_wall_.history.data(), next_wall_.particles.data(), next_wall_.particles.size());
+    std::swap(walls[w], next_wall_);
+  }
+}
+
+std::vector<std::pair<int32_t, int32_t>> brute_force_pairs(const Particles& p, const Domain& domain,
+                                                           double skin) {
+  std::vector<std::pair<int32_t, int32_t>> out;
+  const auto n = static_cast<int32_t>(p.size());
+  for (int32_t i = 0; i < n; ++i)
+    for (int32_t j = i + 1; j < n; ++j) {
+      const Vec3 d = domain.minimum_image(p.position[i] - p.position[j]);
+      const double reach = p.radius[i] + p.radius[j] + skin;
+      if (norm2(d) < reach * reach) out.emplace_back(i, j);
+    }
+  return out;
+}
+
+}  // namespace sigran

@@ -1,0 +1,55 @@
+// Neighbour search: a cell grid sized by the largest pair cut-off feeds a half Verlet list (each pair
+// once, i < j) with a skin; rows are sorted by j so that the contact history, stored alongside the list
+// entries, is carried over a rebuild by a linear merge of old and new rows. Walls get the same treatment:
+// per wall, the sorted particles within the skin and their contact history.
+//
+// Rebuild rule (checked by the caller): the list stays valid while every pair's approach since the build
+// is below the skin, i.e. 2 max|dx_i| < skin for particle pairs and max|dx_i| + max|dx_wall| < skin for
+// walls. Cost: O(N) per build for any size ratio (a 4:1 ratio only puts more small spheres in a cell).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "sigran/contact/mindlin_tangential.hpp"
+#include "sigran/core/domain.hpp"
+#include "sigran/core/particles.hpp"
+#include "sigran/geometry/wall.hpp"
+
+namespace sigran {
+
+struct PairList {
+  std::vector<int32_t> offsets;    // size N + 1: row i is [offsets[i], offsets[i+1])
+  std::vector<int32_t> neighbors;  // j > i, ascending within a row
+  std::vector<TangentialHistory> history;
+};
+
+struct WallList {
+  std::vector<int32_t> particles;  // ascending
+  std::vector<TangentialHistory> history;
+};
+
+class NeighborList {
+ public:
+  // Rebuilds the pair and wall lists for cut-off R_i + R_j + skin (R_i + skin for walls), carrying
+  // the contact history of every pair that stays listed.
+  void build(const Particles& p, const Domain& domain, const std::vector<Wall>& walls, double skin);
+
+  PairList pairs;
+  std::vector<WallList> walls;
+  std::size_t builds = 0;
+
+ private:
+  // Cell grid scratch, kept between builds so that a rebuild allocates nothing once warm.
+  std::vector<int32_t> cell_start_, cell_particles_, cell_of_;
+  std::vector<std::vector<int32_t>> thread_rows_;
+  std::vector<int32_t> row_counts_;
+  PairList next_;
+  WallList next_wall_;
+};
+
+// Reference O(N^2) search, for tests: every pair (i < j) with gap below `skin` (minimum image).
+std::vector<std::pair<int32_t, int32_t>> brute_force_pairs(const Particles& p, const Domain& domain,
+                                                           double skin);
+
+}  // namespace sigran

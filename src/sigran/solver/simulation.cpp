@@ -1,0 +1,367 @@
+// Simulation step pipeline, integrator, contact loops and energy books (see simulation.hpp).
+#include "sigran/solver/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "sigran/contact/contact_law.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace sigran {
+
+namespace {
+int max_threads() {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
+int thread_id() {
+#ifdef _OPENMP
+  return omp_get_thread_num();
+#else
+  return 0;
+#endif
+}
+}  // namespace
+
+double rayleigh_time_step(double radius, const Material& m) {
+  return std::numbers::pi * radius * std::sqrt(m.density / m.shear_modulus) /
+         (0.1631 * m.poisson_ratio + 0.8766);
+}
+
+void Simulation::initialise() {
+  const std::size_t n = particles.size();
+  if (pairs.count() == 0) throw std::invalid_argument("no materials defined");
+  rayleigh_dt_ = 0.0;
+  double d_min = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(particles.radius[i] > 0.0)) throw std::invalid_argument("particle " + std::to_string(i) + " has a non-positive radius");
+    const double dt_r = rayleigh_time_step(particles.radius[i], pairs.material(particles.material[i]));
+    if (rayleigh_dt_ == 0.0 || dt_r < rayleigh_dt_) rayleigh_dt_ = dt_r;
+    if (d_min == 0.0 || 2 * particles.radius[i] < d_min) d_min = 2 * particles.radius[i];
+  }
+  if (time_step <= 0.0) {
+    if (rayleigh_dt_ == 0.0) throw std::invalid_argument("no particles: the time step cannot be derived; set it");
+    time_step = time_step_fraction * rayleigh_dt_;
+  } else if (rayleigh_dt_ > 0.0 && time_step > rayleigh_dt_) {
+    throw std::invalid_argument("time step " + std::to_string(time_step) + " s exceeds the Rayleigh limit " +
+                                std::to_string(rayleigh_dt_) + " s of the smallest particle");
+  }
+  if (skin <= 0.0) skin = n > 0 ? 0.1 * d_min : 1e-4;
+  for (int k = 0; k < 3; ++k) {
+    if (!(domain.hi[k] > domain.lo[k])) throw std::invalid_argument("domain: max must exceed min on every axis");
+    if (domain.periodic[k]) {
+      double r_max = 0.0;
+      for (double r : particles.radius) r_max = std::max(r_max, r);
+      if (domain.length(k) < 2.0 * (2.0 * r_max + skin))
+        throw std::invalid_argument("domain: periodic length along axis " + std::to_string(k) +
+                                    " must be at least two largest diameters plus skin");
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) particles.position[i] = domain.wrap(particles.position[i]);
+
+  const int threads = max_threads();
+  buffers_.resize(threads);
+  for (auto& b : buffers_) {
+    b.force.assign(n, {});
+    b.torque.assign(n, {});
+    b.sliding.assign(n, 0.0);
+    b.rolling.assign(n, 0.0);
+    b.wall_force.assign(walls.size(), {});
+    b.wall_torque.assign(walls.size(), {});
+  }
+  for (auto& w : walls) {
+    if (w.motion == WallMotion::Controlled && !w.controller)
+      throw std::invalid_argument("wall '" + w.name + "' is controlled but has no controller");
+    w.n = cross(w.u, w.v);
+  }
+  rebuild_lists();
+  compute_forces();
+  wall_force_previous_.resize(walls.size());
+  for (std::size_t w = 0; w < walls.size(); ++w) wall_force_previous_[w] = -walls[w].force_from_particles;
+  initial_energy_ = energy_state();
+  initialised_ = true;
+}
+
+void Simulation::step() {
+  if (!initialised_) initialise();
+  kick_and_drift();
+  for (auto& w : walls) {
+    const Vec3 dx = time_step * w.velocity;
+    w.center += dx;
+    w.displacement += dx;
+  }
+  if (lists_need_rebuild()) rebuild_lists();
+  compute_forces();
+  kick();
+  update_walls();
+  time_ += time_step;
+  ++step_count_;
+}
+
+void Simulation::kick_and_drift() {
+  const auto n = static_cast<std::int64_t>(particles.size());
+  const double dt = time_step, half = 0.5 * time_step;
+  Particles& p = particles;
+  const Vec3 g = gravity;
+#pragma omp parallel
+  {
+    double power = 0.0;
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) {
+      p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
+      p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
+      p.position[i] += dt * p.velocity[i];
+      p.rotation[i] += dt * p.angular_velocity[i];
+      power += p.mass[i] * dot(g, p.velocity[i]);
+    }
+    buffers_[thread_id()].gravity_power = power;
+  }
+  double power = 0.0;
+  for (const auto& b : buffers_) power += b.gravity_power;
+  books_.gravity_work += power * dt;
+}
+
+void Simulation::kick() {
+  const auto n = static_cast<std::int64_t>(particles.size());
+  const double half = 0.5 * time_step;
+  Particles& p = particles;
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
+    p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
+  }
+}
+
+bool Simulation::lists_need_rebuild() const {
+  const auto n = static_cast<std::int64_t>(particles.size());
+  double max2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : max2)
+  for (std::int64_t i = 0; i < n; ++i)
+    max2 = std::max(max2, norm2(particles.position[i] - position_at_build_[i]));
+  double wall_max = 0.0;
+  for (std::size_t w = 0; w < walls.size(); ++w)
+    wall_max = std::max(wall_max, norm(walls[w].center - wall_position_at_build_[w]));
+  const double particle_max = std::sqrt(max2);
+  return 2.0 * particle_max >= skin || particle_max + wall_max >= skin;
+}
+
+void Simulation::rebuild_lists() {
+  for (auto& x : particles.position) x = domain.wrap(x);
+  lists_.build(particles, domain, walls, skin);
+  position_at_build_ = particles.position;
+  wall_position_at_build_.resize(walls.size());
+  for (std::size_t w = 0; w < walls.size(); ++w) wall_position_at_build_[w] = walls[w].center;
+}
+
+template <bool Periodic>
+void Simulation::pair_forces(ThreadBuffers& buf) {
+  const Particles& p = particles;
+  PairList& list = lists_.pairs;
+  const auto n = static_cast<std::int32_t>(p.size());
+  const double dt = time_step;
+#pragma omp for schedule(static) nowait
+  for (std::int32_t i = 0; i < n; ++i) {
+    const Vec3 xi = p.position[i];
+    const double ri = p.radius[i];
+    const int mi = p.material[i];
+    for (std::int32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
+      const std::int32_t j = list.neighbors[k];
+      Vec3 d = xi - p.position[j];
+      if constexpr (Periodic) d = domain.minimum_image(d);
+      const double rj = p.radius[j];
+      const double rsum = ri + rj;
+      const double dist2 = norm2(d);
+      TangentialHistory& h = list.history[k];
+      if (dist2 >= rsum * rsum) {
+        h = {};
+        continue;
+      }
+      const double dist = std::sqrt(dist2);
+      ContactGeometry g;
+      g.normal = (1.0 / dist) * d;
+      g.overlap = rsum - dist;
+      g.v_rel = p.velocity[i] - p.velocity[j] - cross(ri * p.angular_velocity[i] + rj * p.angular_velocity[j], g.normal);
+      g.w_rel = p.angular_velocity[i] - p.angular_velocity[j];
+      g.r_eff = ri * rj / rsum;
+      g.m_eff = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
+      const double inv_ii = p.inv_inertia[i], inv_ij = p.inv_inertia[j];
+      g.inertia_eff = 1.0 / (inv_ii + inv_ij);
+      const ContactForces c = contact_force(pairs(mi, p.material[j]), g, h, dt);
+      buf.force[i] += c.force;
+      buf.force[j] -= c.force;
+      buf.torque[i] += c.rolling_torque - ri * c.n_cross_ft;
+      buf.torque[j] -= c.rolling_torque + rj * c.n_cross_ft;
+      buf.sliding[i] += 0.5 * c.dissipated_sliding;
+      buf.sliding[j] += 0.5 * c.dissipated_sliding;
+      buf.rolling[i] += 0.5 * c.dissipated_rolling;
+      buf.rolling[j] += 0.5 * c.dissipated_rolling;
+      buf.d_sliding += c.dissipated_sliding;
+      buf.d_rolling += c.dissipated_rolling;
+      buf.d_damping += c.dissipated_damping;
+      ++buf.contacts;
+    }
+  }
+}
+
+void Simulation::wall_forces(ThreadBuffers& buf) {
+  const Particles& p = particles;
+  const double dt = time_step;
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    const Wall& wall = walls[w];
+    WallList& list = lists_.walls[w];
+    const auto m = static_cast<std::int64_t>(list.particles.size());
+    Vec3 wf, wt;
+#pragma omp for schedule(static) nowait
+    for (std::int64_t k = 0; k < m; ++k) {
+      const std::int32_t i = list.particles[k];
+      TangentialHistory& h = list.history[k];
+      ContactGeometry g;
+      if (!wall_contact(wall, p.position[i], p.radius[i], 0.0, g.normal, g.overlap) || g.overlap <= 0.0) {
+        h = {};
+        continue;
+      }
+      const double ri = p.radius[i];
+      g.v_rel = p.velocity[i] - wall.velocity - cross(ri * p.angular_velocity[i], g.normal);
+      g.w_rel = p.angular_velocity[i];
+      g.r_eff = ri;
+      g.m_eff = p.mass[i];
+      g.inertia_eff = 1.0 / p.inv_inertia[i];
+      const ContactForces c = contact_force(pairs(p.material[i], wall.material), g, h, dt);
+      buf.force[i] += c.force;
+      buf.torque[i] += c.rolling_torque - ri * c.n_cross_ft;
+      buf.sliding[i] += c.dissipated_sliding;
+      buf.rolling[i] += c.dissipated_rolling;
+      buf.d_sliding += c.dissipated_sliding;
+      buf.d_rolling += c.dissipated_rolling;
+      buf.d_damping += c.dissipated_damping;
+      ++buf.contacts;
+      // Reaction on the wall at the contact point.
+      const Vec3 point = p.position[i] - ri * g.normal;
+      wf -= c.force;
+      wt -= cross(point - wall.center, c.force) + c.rolling_torque;
+    }
+    buf.wall_force[w] += wf;
+    buf.wall_torque[w] += wt;
+  }
+}
+
+void Simulation::compute_forces() {
+  const auto n = static_cast<std::int64_t>(particles.size());
+  const bool periodic = domain.any_periodic();
+#pragma omp parallel
+  {
+    ThreadBuffers& buf = buffers_[thread_id()];
+    std::fill(buf.force.begin(), buf.force.end(), Vec3{});
+    std::fill(buf.torque.begin(), buf.torque.end(), Vec3{});
+    std::fill(buf.sliding.begin(), buf.sliding.end(), 0.0);
+    std::fill(buf.rolling.begin(), buf.rolling.end(), 0.0);
+    std::fill(buf.wall_force.begin(), buf.wall_force.end(), Vec3{});
+    std::fill(buf.wall_torque.begin(), buf.wall_torque.end(), Vec3{});
+    buf.d_sliding = buf.d_rolling = buf.d_damping = 0.0;
+    buf.contacts = 0;
+    if (periodic) pair_forces<true>(buf);
+    else pair_forces<false>(buf);
+    wall_forces(buf);
+#pragma omp barrier
+    Particles& p = particles;
+    const Vec3 g = gravity;
+#pragma omp for schedule(static)
+    for (std::int64_t i = 0; i < n; ++i) {
+      Vec3 f = p.mass[i] * g, t;
+      double ds = 0.0, dr = 0.0;
+      for (const auto& b : buffers_) {
+        f += b.force[i];
+        t += b.torque[i];
+        ds += b.sliding[i];
+        dr += b.rolling[i];
+      }
+      p.force[i] = f;
+      p.torque[i] = t;
+      p.dissipated_sliding[i] += ds;
+      p.dissipated_rolling[i] += dr;
+    }
+  }
+  contacts_ = 0;
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    walls[w].force_from_particles = {};
+    walls[w].torque_from_particles = {};
+  }
+  for (const auto& b : buffers_) {
+    books_.sliding += b.d_sliding;
+    books_.rolling += b.d_rolling;
+    books_.damping += b.d_damping;
+    contacts_ += b.contacts;
+    for (std::size_t w = 0; w < walls.size(); ++w) {
+      walls[w].force_from_particles += b.wall_force[w];
+      walls[w].torque_from_particles += b.wall_torque[w];
+    }
+  }
+}
+
+void Simulation::update_walls() {
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    Wall& wall = walls[w];
+    // Work of the wall on the particles over the step, trapezoidal in the force.
+    const Vec3 on_particles = -wall.force_from_particles;
+    const double work = 0.5 * dot(wall_force_previous_[w] + on_particles, wall.velocity) * time_step;
+    wall.work += work;
+    books_.boundary_work += work;
+    wall_force_previous_[w] = on_particles;
+    if (wall.motion == WallMotion::Controlled) wall.velocity = wall.controller->velocity(wall, time_ + time_step, time_step);
+    else if (wall.motion == WallMotion::Fixed) wall.velocity = {};
+  }
+}
+
+EnergyState Simulation::energy_state() const {
+  EnergyState e;
+  const Particles& p = particles;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    e.kinetic_translational += 0.5 * p.mass[i] * norm2(p.velocity[i]);
+    e.kinetic_rotational += 0.5 / p.inv_inertia[i] * norm2(p.angular_velocity[i]);
+  }
+  const PairList& list = lists_.pairs;
+  for (std::size_t i = 0; i + 1 < list.offsets.size(); ++i)
+    for (std::int32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
+      const std::int32_t j = list.neighbors[k];
+      const double dist = norm(domain.minimum_image(p.position[i] - p.position[j]));
+      const double overlap = p.radius[i] + p.radius[j] - dist;
+      if (overlap <= 0.0) continue;
+      const PairParams& pp = pairs(p.material[i], p.material[j]);
+      const double r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+      const TangentialHistory& h = list.history[k];
+      e.elastic_normal += hertz::elastic_energy(hertz::stiffness_coefficient(pp.effective_youngs, r_eff), overlap);
+      if (h.stiffness > 0.0) e.elastic_tangential += norm2(h.spring_force) / (2.0 * h.stiffness);
+    }
+  for (std::size_t w = 0; w < walls.size() && w < lists_.walls.size(); ++w) {
+    const WallList& wl = lists_.walls[w];
+    for (std::size_t k = 0; k < wl.particles.size(); ++k) {
+      const std::int32_t i = wl.particles[k];
+      Vec3 normal;
+      double overlap;
+      if (!wall_contact(walls[w], p.position[i], p.radius[i], 0.0, normal, overlap) || overlap <= 0.0) continue;
+      const PairParams& pp = pairs(p.material[i], walls[w].material);
+      e.elastic_normal += hertz::elastic_energy(hertz::stiffness_coefficient(pp.effective_youngs, p.radius[i]), overlap);
+      const TangentialHistory& h = wl.history[k];
+      if (h.stiffness > 0.0) e.elastic_tangential += norm2(h.spring_force) / (2.0 * h.stiffness);
+    }
+  }
+  return e;
+}
+
+std::size_t Simulation::lost_particles() const {
+  std::size_t lost = 0;
+  for (const Vec3& x : particles.position)
+    if (!domain.contains(x)) ++lost;
+  return lost;
+}
+
+}  // namespace sigran

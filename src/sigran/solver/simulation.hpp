@@ -1,0 +1,92 @@
+// The simulation: a model (materials, walls' geometry, options) and its mutable state, advanced by
+// step(). One step is a short pipeline:
+//   half kick + drift ▸ move walls ▸ rebuild neighbour lists if the skin is used up ▸
+//   forces (pairs, walls, gravity; dissipation booked) ▸ half kick ▸ wall books and controllers.
+// Velocity Verlet (kick-drift-kick) for translation and rotation: second order, symplectic without
+// damping. Parallel loops use OpenMP with per-thread force buffers reduced in a fixed order, so two runs
+// with the same thread count are bit-identical.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "sigran/core/domain.hpp"
+#include "sigran/core/material.hpp"
+#include "sigran/core/particles.hpp"
+#include "sigran/energy/energy.hpp"
+#include "sigran/geometry/wall.hpp"
+#include "sigran/neighbor/verlet_list.hpp"
+
+namespace sigran {
+
+// Rayleigh time step of a sphere: pi R sqrt(rho / G) / (0.1631 nu + 0.8766).
+double rayleigh_time_step(double radius, const Material& m);
+
+class Simulation {
+ public:
+  // ---- model and state, set up before initialise() ----
+  Particles particles;
+  std::vector<Wall> walls;
+  PairTable pairs;
+  Domain domain;
+  Vec3 gravity;           // m/s^2
+  double time_step = 0;   // s; 0 = time_step_fraction * Rayleigh step
+  double time_step_fraction = 0.2;
+  double skin = 0;        // m; 0 = 0.1 x smallest diameter... set in initialise()
+
+  // Checks the set-up, fixes the time step, builds the lists and computes the forces at t = 0.
+  // Throws std::invalid_argument with a readable reason.
+  void initialise();
+  void step();
+  void run(std::uint64_t steps) {
+    for (std::uint64_t s = 0; s < steps; ++s) step();
+  }
+
+  double time() const { return time_; }
+  std::uint64_t step_count() const { return step_count_; }
+  double rayleigh_limit() const { return rayleigh_dt_; }  // smallest Rayleigh step of the particles
+  const NeighborList& neighbors() const { return lists_; }
+
+  // ---- measurements (not for the hot loop) ----
+  std::size_t contact_count() const { return contacts_; }  // touching pairs + wall contacts, last step
+  EnergyState energy_state() const;
+  EnergyReport energy_report() const { return {books_, energy_state(), initial_energy_}; }
+  std::size_t lost_particles() const;  // outside the open bounds of the domain
+
+  // Changes the contact parameters during a run (e.g. deposition friction); keeps history.
+  void set_pair(int a, int b, const PairInput& in) { pairs.set(a, b, in); }
+
+ private:
+  struct ThreadBuffers {
+    std::vector<Vec3> force, torque;
+    std::vector<double> sliding, rolling;
+    std::vector<Vec3> wall_force, wall_torque;
+    double d_sliding = 0, d_rolling = 0, d_damping = 0, gravity_power = 0;
+    std::size_t contacts = 0;
+  };
+
+  void kick_and_drift();
+  void kick();
+  bool lists_need_rebuild() const;
+  void rebuild_lists();
+  void compute_forces();
+  template <bool Periodic>
+  void pair_forces(ThreadBuffers& buf);
+  void wall_forces(ThreadBuffers& buf);
+  void update_walls();
+
+  NeighborList lists_;
+  std::vector<ThreadBuffers> buffers_;
+  std::vector<Vec3> position_at_build_;
+  std::vector<Vec3> wall_position_at_build_;
+  std::vector<Vec3> wall_force_previous_;
+  EnergyBooks books_;
+  EnergyState initial_energy_;
+  double time_ = 0.0;
+  double rayleigh_dt_ = 0.0;
+  std::uint64_t step_count_ = 0;
+  std::size_t contacts_ = 0;
+  bool initialised_ = false;
+};
+
+}  // namespace sigran
