@@ -9,7 +9,7 @@
 // -R_i n and +R_j n carry F_t and -F_t into the same sense; physics.md prints T_j with the opposite sign,
 // which would not conserve angular momentum). Sliding: when the trial spring force exceeds mu_s F_cn
 // it is scaled onto that limit and the contact transmits exactly Coulomb friction (no tangential
-// damping on top), the energy removed from the spring is booked as sliding dissipation.
+// damping on top); the work of that force on the slip is booked as sliding dissipation.
 #pragma once
 
 #include <cmath>
@@ -65,28 +65,37 @@ inline ContactForces contact_force(const PairParams& p, const ContactGeometry& g
   // Tangential: Mindlin spring with history, viscous damping, Coulomb limit.
   const Vec3 vt = g.v_rel - vn * n;
   const double kt = mindlin::stiffness(p.effective_shear, g.r_eff, dn);
-  const Vec3 spring = mindlin::carried_spring_force(h, n, kt) - (kt * dt) * vt;
+  double stiffness_loss = 0.0;
+  const Vec3 carried = mindlin::carried_spring_force(h, n, kt, stiffness_loss);
+  const Vec3 spring = carried - (kt * dt) * vt;
   const double limit = p.sliding_friction * fn_el;
   const double spring2 = norm2(spring);
-  Vec3 ft;
-  double ft_damp_power = 0.0;
+  Vec3 ft, ft_damp;
   if (spring2 > limit * limit) {
     const double spring_mag = std::sqrt(spring2);
     h.spring_force = (limit / spring_mag) * spring;
     ft = h.spring_force;
     out.sliding = true;
-    out.dissipated_sliding = (spring2 - limit * limit) / (2.0 * kt);
+    // Work on this step's slip (F* - F_lim) / k_t by the force, trapezoidal between the carried and
+    // the limited spring force: that is exactly the work the kick-drift-kick integrator does.
+    out.dissipated_sliding = 0.5 * dot(carried + h.spring_force, spring - h.spring_force) / kt;
   } else {
     h.spring_force = spring;
     const double ct = damping::coefficient(p.damping_ratio_tangential, g.m_eff, kt);
-    ft = spring - ct * vt;
-    ft_damp_power = ct * norm2(vt);
+    ft_damp = -ct * vt;
+    ft = spring + ft_damp;
   }
+  out.dissipated_sliding += stiffness_loss;
   h.stiffness = kt;
 
   out.force = fn * n + ft;
   out.n_cross_ft = cross(n, ft);
-  out.dissipated_damping = (-fn_damp * vn + ft_damp_power) * dt;
+  // A force applied at step k does F_k . v_k dt of work in kick-drift-kick, v_k being the mean of the
+  // half-step velocities before and after it: book half of each damping force now (with v_{k-1/2}) and
+  // half at the next step (with v_{k+1/2}), or when the contact opens (close_contact).
+  const Vec3 damping_force = fn_damp * n + ft_damp;
+  out.dissipated_damping = -0.5 * dt * dot(damping_force + h.damping_force, g.v_rel);
+  h.damping_force = damping_force;
 
   const rolling::Result roll = rolling::resistance(p.rolling_friction, fn_el, g.w_rel, g.inertia_eff, dt);
   out.rolling_torque = roll.torque_on_i;
@@ -94,13 +103,11 @@ inline ContactForces contact_force(const PairParams& p, const ContactGeometry& g
   return out;
 }
 
-// Stored elastic energy of a contact: normal 2/5 K_n dn^(5/2) + tangential |F_ct|^2 / (2 k_t).
-inline double contact_elastic_energy(const PairParams& p, double r_eff, double overlap,
-                                     const TangentialHistory& h) {
-  const double kn = hertz::stiffness_coefficient(p.effective_youngs, r_eff);
-  double e = hertz::elastic_energy(kn, overlap);
-  if (h.stiffness > 0.0) e += norm2(h.spring_force) / (2.0 * h.stiffness);
-  return e;
+// A contact that opens this step: the second half of its last damping work, with the current v_rel.
+inline double close_contact(TangentialHistory& h, const Vec3& v_rel, double dt) {
+  const double d = -0.5 * dt * dot(h.damping_force, v_rel);
+  h = {};
+  return d;
 }
 
 }  // namespace sigran

@@ -14,6 +14,9 @@ namespace sigran {
 struct TangentialHistory {
   Vec3 spring_force;       // N, F_ct of the last step
   double stiffness = 0.0;  // N/m, k_t of the last step; 0 means the contact is new
+  // N, damping force applied last step: its work is booked half then and half this step (see
+  // contact_law.hpp), which is exact for the kick-drift-kick integrator.
+  Vec3 damping_force;
 };
 
 namespace mindlin {
@@ -23,7 +26,11 @@ inline double stiffness(double effective_shear, double r_eff, double overlap) {
 }
 
 // Carries the stored force onto the plane normal to n and applies the unloading rescale.
-inline Vec3 carried_spring_force(const TangentialHistory& h, const Vec3& n, double kt) {
+// `stiffness_loss` receives the stored energy |F|^2/(2k) that the change of k_t removes (J, >= 0):
+// at fixed force when loading, by the rescale when unloading. It stands for Mindlin's micro-slip under
+// a varying normal load and is booked with the sliding dissipation, so that the books close.
+inline Vec3 carried_spring_force(const TangentialHistory& h, const Vec3& n, double kt, double& stiffness_loss) {
+  stiffness_loss = 0.0;
   if (h.stiffness == 0.0) return {};
   Vec3 f = h.spring_force;
   const double before2 = norm2(f);
@@ -31,7 +38,12 @@ inline Vec3 carried_spring_force(const TangentialHistory& h, const Vec3& n, doub
   f -= dot(f, n) * n;
   const double after2 = norm2(f);
   if (after2 > 0.0) f *= std::sqrt(before2 / after2);
-  if (kt < h.stiffness) f *= kt / h.stiffness;
+  if (kt < h.stiffness) {
+    f *= kt / h.stiffness;
+    stiffness_loss = before2 * (1.0 - kt / h.stiffness) / (2.0 * h.stiffness);
+  } else {
+    stiffness_loss = before2 * (1.0 / h.stiffness - 1.0 / kt) / 2.0;
+  }
   return f;
 }
 

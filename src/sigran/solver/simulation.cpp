@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -29,6 +30,12 @@ int thread_id() {
 #else
   return 0;
 #endif
+}
+// Stored elastic energy of one contact: normal 2/5 K_n dn^(5/2), tangential |F_ct|^2 / (2 k_t).
+void add_contact_energy(EnergyState& e, const PairParams& pp, double r_eff, double overlap,
+                        const TangentialHistory& h) {
+  e.elastic_normal += hertz::elastic_energy(hertz::stiffness_coefficient(pp.effective_youngs, r_eff), overlap);
+  if (h.stiffness > 0.0) e.elastic_tangential += norm2(h.spring_force) / (2.0 * h.stiffness);
 }
 }  // namespace
 
@@ -182,7 +189,11 @@ void Simulation::pair_forces(ThreadBuffers& buf) {
       const double dist2 = norm2(d);
       TangentialHistory& h = list.history[k];
       if (dist2 >= rsum * rsum) {
-        h = {};
+        if (h.stiffness != 0.0) {  // opened this step
+          const Vec3 nn = (1.0 / std::sqrt(dist2)) * d;
+          const Vec3 v_rel = p.velocity[i] - p.velocity[j] - cross(ri * p.angular_velocity[i] + rj * p.angular_velocity[j], nn);
+          buf.d_damping += close_contact(h, v_rel, dt);
+        }
         continue;
       }
       const double dist = std::sqrt(dist2);
@@ -225,11 +236,15 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
       const std::int32_t i = list.particles[k];
       TangentialHistory& h = list.history[k];
       ContactGeometry g;
-      if (!wall_contact(wall, p.position[i], p.radius[i], 0.0, g.normal, g.overlap) || g.overlap <= 0.0) {
-        h = {};
+      const double ri = p.radius[i];
+      const bool near = wall_contact(wall, p.position[i], ri, 0.0, g.normal, g.overlap);
+      if (!near || g.overlap <= 0.0) {
+        if (h.stiffness != 0.0) {  // opened this step
+          if (!near) wall_contact(wall, p.position[i], ri, std::numeric_limits<double>::max(), g.normal, g.overlap);
+          buf.d_damping += close_contact(h, p.velocity[i] - wall.velocity - cross(ri * p.angular_velocity[i], g.normal), dt);
+        }
         continue;
       }
-      const double ri = p.radius[i];
       g.v_rel = p.velocity[i] - wall.velocity - cross(ri * p.angular_velocity[i], g.normal);
       g.w_rel = p.angular_velocity[i];
       g.r_eff = ri;
@@ -336,10 +351,7 @@ EnergyState Simulation::energy_state() const {
       const double overlap = p.radius[i] + p.radius[j] - dist;
       if (overlap <= 0.0) continue;
       const PairParams& pp = pairs(p.material[i], p.material[j]);
-      const double r_eff = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-      const TangentialHistory& h = list.history[k];
-      e.elastic_normal += hertz::elastic_energy(hertz::stiffness_coefficient(pp.effective_youngs, r_eff), overlap);
-      if (h.stiffness > 0.0) e.elastic_tangential += norm2(h.spring_force) / (2.0 * h.stiffness);
+      add_contact_energy(e, pp, p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]), overlap, list.history[k]);
     }
   for (std::size_t w = 0; w < walls.size() && w < lists_.walls.size(); ++w) {
     const WallList& wl = lists_.walls[w];
@@ -348,10 +360,7 @@ EnergyState Simulation::energy_state() const {
       Vec3 normal;
       double overlap;
       if (!wall_contact(walls[w], p.position[i], p.radius[i], 0.0, normal, overlap) || overlap <= 0.0) continue;
-      const PairParams& pp = pairs(p.material[i], walls[w].material);
-      e.elastic_normal += hertz::elastic_energy(hertz::stiffness_coefficient(pp.effective_youngs, p.radius[i]), overlap);
-      const TangentialHistory& h = wl.history[k];
-      if (h.stiffness > 0.0) e.elastic_tangential += norm2(h.spring_force) / (2.0 * h.stiffness);
+      add_contact_energy(e, pairs(p.material[i], walls[w].material), p.radius[i], overlap, wl.history[k]);
     }
   }
   return e;

@@ -1,0 +1,65 @@
+// Test scenes shared by the energy, determinism and deposition tests: a closed box of six walls
+// (normals inward, faces overlapping at the edges so there are no gaps) filled with random polydisperse
+// spheres. Kept in one place so each test states only what it varies.
+#pragma once
+
+#include <random>
+
+#include "sigran/core/generate.hpp"
+#include "sigran/solver/simulation.hpp"
+
+namespace sigran::test {
+
+inline Material glass(double youngs = 6.89e10) {
+  Material m{"glass", youngs, 0.0, 0.21, 2450.0};
+  m.shear_modulus = youngs == 6.89e10 ? 2.96e10 : youngs / (2 * 1.21);
+  return m;
+}
+inline Material steel(double youngs = 2.0e11) { return {"steel", youngs, 0.0, 0.3, 7850.0}; }
+
+inline Wall box_wall(const char* name, Vec3 center, Vec3 u, Vec3 v, double half, int material) {
+  Wall w;
+  w.name = name;
+  w.center = center;
+  w.u = u;
+  w.v = v;
+  w.n = cross(u, v);
+  w.half_u = w.half_v = half;
+  w.thickness = 1e-3;
+  w.material = material;
+  return w;
+}
+
+// Six walls of a cube [0, L]^3 (material index `mat`); the top one is walls[5].
+inline void add_box(Simulation& sim, double length, int mat) {
+  const double h = 0.5 * length, half = h + 1e-3;
+  sim.walls.push_back(box_wall("floor", {h, h, 0}, {1, 0, 0}, {0, 1, 0}, half, mat));
+  sim.walls.push_back(box_wall("x0", {0, h, h}, {0, 1, 0}, {0, 0, 1}, half, mat));
+  sim.walls.push_back(box_wall("x1", {length, h, h}, {0, 0, 1}, {0, 1, 0}, half, mat));
+  sim.walls.push_back(box_wall("y0", {h, 0, h}, {0, 0, 1}, {1, 0, 0}, half, mat));
+  sim.walls.push_back(box_wall("y1", {h, length, h}, {1, 0, 0}, {0, 0, 1}, half, mat));
+  sim.walls.push_back(box_wall("top", {h, h, length}, {0, 1, 0}, {1, 0, 0}, half, mat));
+  sim.domain.lo = {-2e-3, -2e-3, -2e-3};
+  sim.domain.hi = {length + 2e-3, length + 2e-3, length + 2e-3};
+}
+
+// Fills [lo, hi] with `count` spheres of radius in [r_min, r_max] and random velocities of scale `speed`.
+inline void add_gas(Simulation& sim, Vec3 lo, Vec3 hi, std::size_t count, double r_min, double r_max,
+                    double speed, std::uint64_t seed, int mat = 0) {
+  PlacementRequest req;
+  req.lo = lo;
+  req.hi = hi;
+  req.count = count;
+  req.radius_min = r_min;
+  req.radius_max = r_max;
+  req.seed = seed;
+  const Placement pl = place_spheres(req);
+  std::mt19937_64 rng(seed + 1);
+  std::normal_distribution<double> gauss(0.0, speed);
+  const double density = sim.pairs.material(mat).density;
+  for (std::size_t i = 0; i < pl.position.size(); ++i)
+    sim.particles.add(pl.position[i], {gauss(rng), gauss(rng), gauss(rng)},
+                      {gauss(rng) / r_max, gauss(rng) / r_max, gauss(rng) / r_max}, pl.radius[i], density, mat);
+}
+
+}  // namespace sigran::test

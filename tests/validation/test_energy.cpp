@@ -1,0 +1,91 @@
+// Energy books (physics.md): a closed box of spheres without friction or damping conserves total energy;
+// with friction, rolling resistance, damping, gravity and a moving wall the books close against the
+// work put in. Also: two runs with the same thread count are bit-identical.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "support/box_scene.hpp"
+
+using namespace sigran;
+
+namespace {
+
+Simulation gas_box(const PairInput& pp, Vec3 gravity, std::size_t count) {
+  Simulation sim;
+  // Soft spheres (E = 1e7 Pa): 1e5 steps then span ~0.3 s, time for thousands of collisions.
+  sim.pairs = PairTable({test::glass(1e7), test::steel(1e7)});
+  sim.set_pair(0, 0, pp);
+  sim.set_pair(0, 1, pp);
+  const double length = 0.02;
+  test::add_box(sim, length, 1);
+  test::add_gas(sim, {0, 0, 0}, {length, length, length}, count, 0.25e-3, 0.5e-3, 0.05, 11);
+  sim.gravity = gravity;
+  return sim;
+}
+
+}  // namespace
+
+TEST(Energy, FrictionlessUndampedBoxConservesEnergy) {
+  Simulation sim = gas_box(PairInput{}, {0, 0, 0}, 3000);
+  ASSERT_EQ(sim.particles.size(), 3000u);
+  sim.initialise();
+  const double kinetic0 = sim.energy_report().initial.kinetic();
+  double worst = 0.0;
+  std::size_t max_contacts = 0;
+  for (int block = 0; block < 100; ++block) {
+    sim.run(1000);
+    worst = std::max(worst, std::fabs(sim.energy_report().closure_error()));
+    max_contacts = std::max(max_contacts, sim.contact_count());
+  }
+  EXPECT_EQ(sim.step_count(), 100000u);
+  EXPECT_GT(max_contacts, 10u);  // the gas really collides
+  EXPECT_EQ(sim.energy_report().books.sliding + sim.energy_report().books.damping, 0.0);
+  // The bound: total energy drift below 1e-4 of the kinetic energy over 1e5 steps.
+  EXPECT_LT(worst / kinetic0, 1e-4) << "worst closure " << worst << " J, E_kin0 " << kinetic0;
+}
+
+TEST(Energy, DissipativeBooksCloseAgainstWorkPutIn) {
+  PairInput pp;
+  pp.sliding_friction = 0.3;
+  pp.rolling_friction = 2e-5;
+  pp.damping_ratio = 0.3;
+  Simulation sim = gas_box(pp, {0, 0, -9.81}, 2000);
+  // The lid pushes down into the falling gas: boundary work goes in, gravity does work, all of it ends
+  // as heat, kinetic or stored energy.
+  sim.walls[5].motion = WallMotion::Velocity;
+  sim.walls[5].velocity = {0, 0, -0.02};
+  sim.initialise();
+  sim.run(60000);
+  const EnergyReport r = sim.energy_report();
+  EXPECT_GT(r.books.boundary_work, 0.0);
+  EXPECT_GT(r.books.gravity_work, 0.0);
+  EXPECT_GT(r.books.sliding, 0.0);
+  EXPECT_GT(r.books.rolling, 0.0);
+  EXPECT_GT(r.books.damping, 0.0);
+  EXPECT_LT(std::fabs(r.relative_closure_error()), 0.01)
+      << "closure " << r.closure_error() << " J of input " << r.input() << " J";
+}
+
+TEST(Determinism, SameThreadCountSameBytes) {
+  auto final_state = [] {
+    PairInput pp;
+    pp.sliding_friction = 0.3;
+    pp.rolling_friction = 2e-5;
+    pp.damping_ratio = 0.2;
+    Simulation sim = gas_box(pp, {0, 0, -9.81}, 1500);
+    sim.initialise();
+    sim.run(5000);
+    std::vector<double> bytes;
+    for (std::size_t i = 0; i < sim.particles.size(); ++i)
+      for (const Vec3* v : {&sim.particles.position[i], &sim.particles.velocity[i], &sim.particles.angular_velocity[i]})
+        bytes.insert(bytes.end(), {v->x, v->y, v->z});
+    bytes.push_back(sim.energy_report().books.sliding);
+    return bytes;
+  };
+  const auto a = final_state();
+  const auto b = final_state();
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+}
