@@ -1,1 +1,132 @@
-int main() { return 0; }
+// The sigran command: `sigran run FILE [--set key=value ...] [--out DIR] [--force] [--threads N] [--quiet]`.
+// Exit status: 0 success, 2 a configuration or usage error (one line "sigran: error: ..." on stderr),
+// 1 a failure while running. Command-line settings become overrides of the scenario, so that the
+// resolved scenario.toml written into the run directory records exactly what ran.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <exception>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "sigran/io/progress.hpp"
+#include "sigran/io/run_output.hpp"
+#include "sigran/io/scenario.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace {
+
+// Throughput assumed for the up-front estimate, before anything is measured on this machine.
+constexpr double assumed_particle_steps_per_thread = 3e6;
+
+void error_line(const std::string& message) {
+  std::string line = message;
+  for (char& c : line)
+    if (c == '\n') c = ' ';
+  fmt::print(stderr, "sigran: error: {}\n", line);
+}
+
+std::string toml_string(const std::string& s) {
+  std::ostringstream os;
+  os << toml::value<std::string>(s);
+  return os.str();
+}
+
+int threads_in_use() {
+#ifdef _OPENMP
+  return omp_get_max_threads();
+#else
+  return 1;
+#endif
+}
+
+int run(const std::string& file, std::vector<std::string> overrides, const std::string& out_dir, bool force,
+        int threads, bool quiet) {
+  if (!out_dir.empty()) overrides.push_back("output.directory=" + toml_string(out_dir));
+  if (threads >= 0) overrides.push_back("simulation.threads=" + std::to_string(threads));
+
+  sigran::Scenario sc;
+  try {
+    sc = sigran::load_scenario(file, overrides);
+  } catch (const sigran::ConfigError& e) {
+    error_line(e.what());
+    return 2;
+  }
+  std::unique_ptr<sigran::RunOutput> output;
+  try {
+    output = std::make_unique<sigran::RunOutput>(sc, force);
+  } catch (const sigran::ConfigError& e) {
+    error_line(e.what());
+    return 2;
+  }
+
+  const sigran::Simulation& sim = sc.simulation;
+  const std::uint64_t steps = sigran::steps_for(sc.duration, sim.time_step);
+  const int n_threads = threads_in_use();
+  const double particle_steps = static_cast<double>(steps) * static_cast<double>(sim.particles.size());
+  if (!quiet)
+    fmt::print(stderr,
+               "sigran: {}: {} particles, {} walls, dt = {:.3g} s ({:.2f} of the Rayleigh step {:.3g} s), {} steps; "
+               "estimated {} on {} thread{} (assuming {:.0e} particle-steps/s per thread) -> {}\n",
+               sc.name, sim.particles.size(), sim.walls.size(), sim.time_step,
+               sim.rayleigh_limit() > 0.0 ? sim.time_step / sim.rayleigh_limit() : 0.0, sim.rayleigh_limit(), steps,
+               sigran::format_duration(particle_steps / (assumed_particle_steps_per_thread * n_threads)), n_threads,
+               n_threads == 1 ? "" : "s", assumed_particle_steps_per_thread, output->directory().string());
+
+  try {
+    sigran::Progress progress(steps, sim.time_step, sim.particles.size());
+    const sigran::RunStats stats = sigran::run_scenario(sc, *output, quiet ? nullptr : &progress);
+    if (!quiet) {
+      const sigran::EnergyReport e = sc.simulation.energy_report();
+      fmt::print(stderr,
+                 "sigran: done: {} steps in {} ({:.3g} particle-steps/s on {} thread{}); energy closure {:.2e} J "
+                 "({:.2e} relative); results in {}\n",
+                 stats.steps, sigran::format_duration(stats.wall_seconds), stats.particle_steps_per_second,
+                 stats.threads, stats.threads == 1 ? "" : "s", e.closure_error(), e.relative_closure_error(),
+                 output->directory().string());
+    }
+  } catch (const std::exception& e) {
+    std::fputc('\n', stderr);
+    error_line(e.what());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"SiGran: a discrete element virtual laboratory for granular materials"};
+  app.require_subcommand(1);
+  CLI::App* run_cmd = app.add_subcommand("run", "run a scenario file into a run directory");
+  std::string file, out_dir;
+  std::vector<std::string> sets;
+  bool force = false, quiet = false;
+  int threads = -1;
+  run_cmd->add_option("FILE", file, "scenario (TOML; see examples/README.md)")->required();
+  run_cmd->add_option("--set", sets, "override a scenario key: key.path=value, value in TOML (repeatable)")
+      ->allow_extra_args(false);
+  run_cmd->add_option("--out", out_dir, "run directory (default: output.directory, else runs/<scenario name>)");
+  run_cmd->add_flag("--force", force, "write into a run directory that already holds files");
+  run_cmd->add_option("--threads", threads, "OpenMP threads (0: OpenMP's default)")->check(CLI::Range(0, 4096));
+  run_cmd->add_flag("--quiet,-q", quiet, "no progress or summary lines on stderr");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    error_line(std::string(e.what()) + " (see sigran --help)");
+    return 2;
+  }
+  if (*run_cmd) return run(file, sets, out_dir, force, threads, quiet);
+  return 2;
+}

@@ -13,3 +13,22 @@ file(GLOB UNIT_TESTS CONFIGURE_DEPENDS unit/*.cpp)
 sigran_test(unit_tests ${UNIT_TESTS})
 file(GLOB VALIDATION_TESTS CONFIGURE_DEPENDS validation/*.cpp)
 sigran_test(validation_tests ${VALIDATION_TESTS})
+
+# Command-line program: exit statuses, the one-line error, and an end-to-end run (cli/run_cli.cmake).
+set(SIGRAN_CLI_CHECK ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:sigran_cli>)
+set(SIGRAN_CLI_SCRIPT -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_cli.cmake)
+add_test(NAME cli.bad_scenario_exits_2
+         COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=run;${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_scenario.toml" -DEXPECT=2
+                 "-DSTDERR_REGEX=^sigran: error: [^\n]*bad_scenario.toml:23: key 'particles.0.radius': [^\n]*\n$"
+                 ${SIGRAN_CLI_SCRIPT})
+add_test(NAME cli.usage_error_exits_2
+         COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=run;--no-such-option" -DEXPECT=2 "-DSTDERR_REGEX=^sigran: error: "
+                 ${SIGRAN_CLI_SCRIPT})
+add_test(NAME cli.unknown_override_exits_2
+         COMMAND ${SIGRAN_CLI_CHECK}
+                 "-DARGS=run;${PROJECT_SOURCE_DIR}/examples/two_sphere_impact.toml;--set;simulation.length=1" -DEXPECT=2
+                 "-DSTDERR_REGEX=--set simulation.length=1: .*unknown key 'length'" ${SIGRAN_CLI_SCRIPT})
+add_test(NAME cli.two_sphere_impact_end_to_end
+         COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=run;${PROJECT_SOURCE_DIR}/examples/two_sphere_impact.toml;--quiet"
+                 -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/two_sphere_impact -DCHECK_FILE=series.csv
+                 -DMIN_LINES=150 -DSECOND_EXPECT=2 ${SIGRAN_CLI_SCRIPT})

@@ -1,0 +1,100 @@
+// Typed, located reads from a TOML table, shared by every section of the scenario loader: the one place
+// that turns a missing key, a wrong type, an unknown key or a failed check into a one-line ConfigError
+// of the form "FILE:LINE: key 'a.b': reason".
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "sigran/core/vec3.hpp"
+
+namespace sigran {
+
+// A scenario (or its command-line overrides) cannot be used; what() is one line naming where and why.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Values set by an override carry this source path prefix, so that errors point at the command line.
+inline constexpr std::string_view override_source_prefix = "--set ";
+
+// "FILE:LINE" of a node, or the override ("--set k=v") that supplied it.
+std::string location(const toml::node& node, const std::string& file);
+
+// Conversions from a node; each returns the reason when the node does not hold that type.
+std::optional<std::string> read_value(const toml::node& n, double& out);
+std::optional<std::string> read_value(const toml::node& n, std::int64_t& out);
+std::optional<std::string> read_value(const toml::node& n, bool& out);
+std::optional<std::string> read_value(const toml::node& n, std::string& out);
+std::optional<std::string> read_value(const toml::node& n, Vec3& out);
+std::optional<std::string> read_value(const toml::node& n, std::array<double, 2>& out);
+std::optional<std::string> read_value(const toml::node& n, std::array<bool, 3>& out);
+std::optional<std::string> read_value(const toml::node& n, std::vector<std::string>& out);
+
+class TableReader {
+ public:
+  // `path` names the table in messages ("" for the root, "walls.2" for an array element). Any key of
+  // the table that is not in `allowed` is refused here, so a misspelt key never goes unnoticed.
+  TableReader(const toml::table& table, std::string path, const std::string& file,
+              std::span<const std::string_view> allowed);
+
+  bool has(std::string_view key) const { return node(key) != nullptr; }
+
+  template <class T>
+  T get(std::string_view key) const {
+    const toml::node* n = node(key);
+    if (!n) fail(key, "required key is missing");
+    return as<T>(key, *n);
+  }
+  template <class T>
+  T get(std::string_view key, T fallback) const {
+    const toml::node* n = node(key);
+    return n ? as<T>(key, *n) : fallback;
+  }
+  template <class T>
+  std::optional<T> find(std::string_view key) const {
+    const toml::node* n = node(key);
+    if (!n) return std::nullopt;
+    return as<T>(key, *n);
+  }
+
+  // A sub-table (required), or the tables of an array of tables (empty when the key is absent).
+  TableReader table(std::string_view key, std::span<const std::string_view> allowed) const;
+  std::vector<TableReader> tables(std::string_view key, std::span<const std::string_view> allowed) const;
+
+  void require(std::string_view key, bool ok, std::string_view reason) const {
+    if (!ok) fail(key, reason);
+  }
+  // Located at the key when present, else at the table.
+  [[noreturn]] void fail(std::string_view key, std::string_view reason) const;
+
+  std::string key_path(std::string_view key) const;
+  const std::string& path() const { return path_; }
+  const std::string& file() const { return file_; }
+  const toml::table& raw() const { return *table_; }
+
+ private:
+  const toml::node* node(std::string_view key) const;  // also asserts that the loader asks for a schema key
+  template <class T>
+  T as(std::string_view key, const toml::node& n) const {
+    T out{};
+    if (auto reason = read_value(n, out)) fail(key, *reason);
+    return out;
+  }
+
+  const toml::table* table_;
+  std::string path_;
+  std::string file_;
+  std::span<const std::string_view> allowed_;
+};
+
+}  // namespace sigran
