@@ -62,7 +62,7 @@ void Simulation::initialise() {
     throw std::invalid_argument("time step " + std::to_string(time_step) + " s exceeds the Rayleigh limit " +
                                 std::to_string(rayleigh_dt_) + " s of the smallest particle");
   }
-  if (skin <= 0.0) skin = n > 0 ? 0.1 * d_min : 1e-4;
+  if (skin <= 0.0) skin = n > 0 ? 0.4 * d_min : 1e-4;
   for (int k = 0; k < 3; ++k) {
     if (!(domain.hi[k] > domain.lo[k])) throw std::invalid_argument("domain: max must exceed min on every axis");
     if (domain.periodic[k]) {
@@ -164,6 +164,7 @@ bool Simulation::lists_need_rebuild() const {
 void Simulation::rebuild_lists() {
   for (auto& x : particles.position) x = domain.wrap(x);
   lists_.build(particles, domain, walls, skin);
+  ++list_builds_;
   position_at_build_ = particles.position;
   wall_position_at_build_.resize(walls.size());
   for (std::size_t w = 0; w < walls.size(); ++w) wall_position_at_build_[w] = walls[w].center;

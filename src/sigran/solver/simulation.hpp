@@ -32,7 +32,7 @@ class Simulation {
   Vec3 gravity;           // m/s^2
   double time_step = 0;   // s; 0 = time_step_fraction * Rayleigh step
   double time_step_fraction = 0.2;
-  double skin = 0;        // m; 0 = 0.1 x smallest diameter... set in initialise()
+  double skin = 0;        // m, Verlet skin; 0 = 0.4 x smallest diameter (set in initialise())
 
   // Checks the set-up, fixes the time step, builds the lists and computes the forces at t = 0.
   // Throws std::invalid_argument with a readable reason.
@@ -46,6 +46,7 @@ class Simulation {
   std::uint64_t step_count() const { return step_count_; }
   double rayleigh_limit() const { return rayleigh_dt_; }  // smallest Rayleigh step of the particles
   const NeighborList& neighbors() const { return lists_; }
+  std::uint64_t list_builds() const { return list_builds_; }  // neighbour-list builds so far
 
   // ---- measurements (not for the hot loop) ----
   std::size_t contact_count() const { return contacts_; }  // touching pairs + wall contacts, last step
@@ -85,6 +86,7 @@ class Simulation {
   double time_ = 0.0;
   double rayleigh_dt_ = 0.0;
   std::uint64_t step_count_ = 0;
+  std::uint64_t list_builds_ = 0;
   std::size_t contacts_ = 0;
   bool initialised_ = false;
 };
