@@ -6,7 +6,10 @@ function(sigran_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE sigran sigran_warnings GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  # ctest runs tests side by side (-j): each on one OpenMP thread, so that they do not oversubscribe the
+  # cores (a spinning OpenMP team on a shared core runs several times slower). Tests about threading
+  # set their own thread count.
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
 endfunction()
 
 file(GLOB UNIT_TESTS CONFIGURE_DEPENDS unit/*.cpp)

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "sigran/core/generate.hpp"
+#include "sigran/geometry/box.hpp"
 #include "sigran/solver/simulation.hpp"
 
 namespace sigran::test {
@@ -17,28 +18,9 @@ inline Material glass(double youngs = 6.89e10) {
 }
 inline Material steel(double youngs = 2.0e11) { return {"steel", youngs, 0.0, 0.3, 7850.0}; }
 
-inline Wall box_wall(const char* name, Vec3 center, Vec3 u, Vec3 v, double half, int material) {
-  Wall w;
-  w.name = name;
-  w.center = center;
-  w.u = u;
-  w.v = v;
-  w.n = cross(u, v);
-  w.half_u = w.half_v = half;
-  w.thickness = 1e-3;
-  w.material = material;
-  return w;
-}
-
-// Six walls of a cube [0, L]^3 (material index `mat`); the top one is walls[5].
+// Six walls of a cube [0, L]^3, 1 mm thick (material index `mat`); the top one is walls[5].
 inline void add_box(Simulation& sim, double length, int mat) {
-  const double h = 0.5 * length, half = h + 1e-3;
-  sim.walls.push_back(box_wall("floor", {h, h, 0}, {1, 0, 0}, {0, 1, 0}, half, mat));
-  sim.walls.push_back(box_wall("x0", {0, h, h}, {0, 1, 0}, {0, 0, 1}, half, mat));
-  sim.walls.push_back(box_wall("x1", {length, h, h}, {0, 0, 1}, {0, 1, 0}, half, mat));
-  sim.walls.push_back(box_wall("y0", {h, 0, h}, {0, 0, 1}, {1, 0, 0}, half, mat));
-  sim.walls.push_back(box_wall("y1", {h, length, h}, {1, 0, 0}, {0, 0, 1}, half, mat));
-  sim.walls.push_back(box_wall("top", {h, h, length}, {0, 1, 0}, {1, 0, 0}, half, mat));
+  for (Wall& w : box_walls({0, 0, 0}, {length, length, length}, mat, 1e-3, true)) sim.walls.push_back(w);
   sim.domain.lo = {-2e-3, -2e-3, -2e-3};
   sim.domain.hi = {length + 2e-3, length + 2e-3, length + 2e-3};
 }

@@ -11,6 +11,7 @@
 #include <cmath>
 
 #include "sigran/measure/packing.hpp"
+#include "sigran/prepare/settle.hpp"
 #include "support/box_scene.hpp"
 
 using namespace sigran;
@@ -37,14 +38,13 @@ TEST(Deposition, PolydisperseBedSettlesToPublishedSolidFraction) {
   sim.initialise();
 
   // At rest: kinetic energy below 1e-6 of the potential energy released so far.
-  double kinetic = 0.0;
-  while (sim.time() < 1.0) {
-    sim.run(2000);
-    kinetic = sim.energy_report().now.kinetic();
-    if (sim.time() > 0.15 && kinetic < 1e-6 * sim.energy_report().books.gravity_work) break;
-  }
-  const EnergyReport report = sim.energy_report();
-  EXPECT_LT(kinetic, 1e-6 * report.books.gravity_work) << "not at rest at t = " << sim.time();
+  RestCriterion rest;
+  rest.min_time = 0.15;
+  rest.max_time = 1.0;
+  rest.check_interval = 2000;
+  const SettleResult settled = settle(sim, rest);
+  EXPECT_TRUE(settled.at_rest) << "not at rest at t = " << sim.time() << ": E_kin / released "
+                               << settled.kinetic / settled.released;
   EXPECT_EQ(sim.lost_particles(), 0u);
 
   double top = 0.0, max_overlap = 0.0;

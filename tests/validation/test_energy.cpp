@@ -8,6 +8,10 @@
 
 #include "support/box_scene.hpp"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 using namespace sigran;
 
 namespace {
@@ -69,6 +73,11 @@ TEST(Energy, DissipativeBooksCloseAgainstWorkPutIn) {
 }
 
 TEST(Determinism, SameThreadCountSameBytes) {
+  // Two threads whatever the environment says (ctest sets one): the reductions must be in a fixed order.
+#ifdef _OPENMP
+  const int previous = omp_get_max_threads();
+  omp_set_num_threads(2);
+#endif
   auto final_state = [] {
     PairInput pp;
     pp.sliding_friction = 0.3;
@@ -88,4 +97,7 @@ TEST(Determinism, SameThreadCountSameBytes) {
   const auto b = final_state();
   ASSERT_EQ(a.size(), b.size());
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+#ifdef _OPENMP
+  omp_set_num_threads(previous);
+#endif
 }

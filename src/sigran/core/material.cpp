@@ -16,14 +16,29 @@ PairTable::PairTable(std::vector<Material> materials)
     for (int b = 0; b < count_; ++b) set(a, b, PairInput{});
 }
 
-void PairTable::set(int a, int b, const PairInput& in) {
+void PairTable::set_effective_moduli(int a, int b, PairParams& p) const {
   const Material& ma = materials_.at(a);
   const Material& mb = materials_.at(b);
-  PairParams p;
   p.effective_youngs = 1.0 / ((1.0 - ma.poisson_ratio * ma.poisson_ratio) / ma.youngs_modulus +
                               (1.0 - mb.poisson_ratio * mb.poisson_ratio) / mb.youngs_modulus);
   p.effective_shear = 1.0 / ((2.0 - ma.poisson_ratio) / ma.shear_modulus +
                              (2.0 - mb.poisson_ratio) / mb.shear_modulus);
+}
+
+void PairTable::set_elastic(int a, double youngs_modulus, double shear_modulus) {
+  if (!(youngs_modulus > 0.0)) throw std::invalid_argument("Young's modulus must be positive");
+  Material& m = materials_.at(a);
+  m.youngs_modulus = youngs_modulus;
+  m.shear_modulus = shear_modulus > 0.0 ? shear_modulus : youngs_modulus / (2.0 * (1.0 + m.poisson_ratio));
+  for (int b = 0; b < count_; ++b) {
+    set_effective_moduli(a, b, params_[a * count_ + b]);
+    params_[b * count_ + a] = params_[a * count_ + b];
+  }
+}
+
+void PairTable::set(int a, int b, const PairInput& in) {
+  PairParams p;
+  set_effective_moduli(a, b, p);
   p.sliding_friction = in.sliding_friction;
   p.rolling_friction = in.rolling_friction;
   switch (in.damping) {

@@ -46,6 +46,9 @@ class PairTable {
   explicit PairTable(std::vector<Material> materials);
 
   void set(int a, int b, const PairInput& in);
+  // Changes material a's elastic constants (shear_modulus 0: from E and nu), as a stiffness ramp during
+  // sample preparation does; every pair keeps its friction and damping ratios.
+  void set_elastic(int a, double youngs_modulus, double shear_modulus = 0.0);
   const PairParams& operator()(int a, int b) const { return params_[a * count_ + b]; }
   const Material& material(int a) const { return materials_[a]; }
   const std::vector<Material>& materials() const { return materials_; }
@@ -53,6 +56,7 @@ class PairTable {
   int find(const std::string& name) const;  // -1 when unknown
 
  private:
+  void set_effective_moduli(int a, int b, PairParams& p) const;
   std::vector<Material> materials_;
   std::vector<PairParams> params_;
   int count_ = 0;

@@ -47,21 +47,13 @@ double rayleigh_time_step(double radius, const Material& m) {
 void Simulation::initialise() {
   const std::size_t n = particles.size();
   if (pairs.count() == 0) throw std::invalid_argument("no materials defined");
-  rayleigh_dt_ = 0.0;
   double d_min = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     if (!(particles.radius[i] > 0.0)) throw std::invalid_argument("particle " + std::to_string(i) + " has a non-positive radius");
-    const double dt_r = rayleigh_time_step(particles.radius[i], pairs.material(particles.material[i]));
-    if (rayleigh_dt_ == 0.0 || dt_r < rayleigh_dt_) rayleigh_dt_ = dt_r;
     if (d_min == 0.0 || 2 * particles.radius[i] < d_min) d_min = 2 * particles.radius[i];
   }
-  if (time_step <= 0.0) {
-    if (rayleigh_dt_ == 0.0) throw std::invalid_argument("no particles: the time step cannot be derived; set it");
-    time_step = time_step_fraction * rayleigh_dt_;
-  } else if (rayleigh_dt_ > 0.0 && time_step > rayleigh_dt_) {
-    throw std::invalid_argument("time step " + std::to_string(time_step) + " s exceeds the Rayleigh limit " +
-                                std::to_string(rayleigh_dt_) + " s of the smallest particle");
-  }
+  automatic_time_step_ = time_step <= 0.0;
+  update_time_step();
   if (skin <= 0.0) skin = n > 0 ? 0.4 * d_min : 1e-4;
   for (int k = 0; k < 3; ++k) {
     if (!(domain.hi[k] > domain.lo[k])) throw std::invalid_argument("domain: max must exceed min on every axis");
@@ -96,6 +88,26 @@ void Simulation::initialise() {
   for (std::size_t w = 0; w < walls.size(); ++w) wall_force_previous_[w] = -walls[w].force_from_particles;
   initial_energy_ = energy_state();
   initialised_ = true;
+}
+
+void Simulation::update_time_step() {
+  rayleigh_dt_ = 0.0;
+  for (std::size_t i = 0; i < particles.size(); ++i) {
+    const double dt_r = rayleigh_time_step(particles.radius[i], pairs.material(particles.material[i]));
+    if (rayleigh_dt_ == 0.0 || dt_r < rayleigh_dt_) rayleigh_dt_ = dt_r;
+  }
+  if (automatic_time_step_) {
+    if (rayleigh_dt_ == 0.0) throw std::invalid_argument("no particles: the time step cannot be derived; set it");
+    time_step = time_step_fraction * rayleigh_dt_;
+  } else if (rayleigh_dt_ > 0.0 && time_step > rayleigh_dt_) {
+    throw std::invalid_argument("time step " + std::to_string(time_step) + " s exceeds the Rayleigh limit " +
+                                std::to_string(rayleigh_dt_) + " s of the smallest particle");
+  }
+}
+
+void Simulation::set_youngs_modulus(int material, double youngs_modulus) {
+  pairs.set_elastic(material, youngs_modulus);
+  if (initialised_) update_time_step();
 }
 
 void Simulation::step() {

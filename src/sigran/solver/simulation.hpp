@@ -56,6 +56,10 @@ class Simulation {
 
   // Changes the contact parameters during a run (e.g. deposition friction); keeps history.
   void set_pair(int a, int b, const PairInput& in) { pairs.set(a, b, in); }
+  // Changes a material's Young's modulus during a run (a stiffness ramp), keeping contact history (the
+  // Mindlin springs are rescaled by the contact law). An automatic time step follows the new Rayleigh
+  // step; a fixed one above it is refused.
+  void set_youngs_modulus(int material, double youngs_modulus);
 
  private:
   struct ThreadBuffers {
@@ -66,6 +70,7 @@ class Simulation {
     std::size_t contacts = 0;
   };
 
+  void update_time_step();  // Rayleigh step of the particles; the automatic step follows it
   void kick_and_drift();
   void kick();
   bool lists_need_rebuild() const;
@@ -89,6 +94,7 @@ class Simulation {
   std::uint64_t list_builds_ = 0;
   std::size_t contacts_ = 0;
   bool initialised_ = false;
+  bool automatic_time_step_ = false;
 };
 
 }  // namespace sigran
