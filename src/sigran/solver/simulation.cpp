@@ -188,6 +188,13 @@ void Simulation::pair_forces(ThreadBuffers& buf) {
   PairList& list = lists_.pairs;
   const auto n = static_cast<std::int32_t>(p.size());
   const double dt = time_step;
+  // Scalar sums kept in registers, written once: the buffers' scalars share cache lines with pointers.
+  double d_sliding = 0.0, d_rolling = 0.0, d_damping = 0.0;
+  std::size_t contacts = 0;
+  Vec3* force = buf.force.data();
+  Vec3* torque = buf.torque.data();
+  double* sliding = buf.sliding.data();
+  double* rolling = buf.rolling.data();
 #pragma omp for schedule(static) nowait
   for (std::int32_t i = 0; i < n; ++i) {
     const Vec3 xi = p.position[i];
@@ -205,7 +212,7 @@ void Simulation::pair_forces(ThreadBuffers& buf) {
         if (h.stiffness != 0.0) {  // opened this step
           const Vec3 nn = (1.0 / std::sqrt(dist2)) * d;
           const Vec3 v_rel = p.velocity[i] - p.velocity[j] - cross(ri * p.angular_velocity[i] + rj * p.angular_velocity[j], nn);
-          buf.d_damping += close_contact(h, v_rel, dt);
+          d_damping += close_contact(h, v_rel, dt);
         }
         continue;
       }
@@ -220,20 +227,24 @@ void Simulation::pair_forces(ThreadBuffers& buf) {
       const double inv_ii = p.inv_inertia[i], inv_ij = p.inv_inertia[j];
       g.inertia_eff = 1.0 / (inv_ii + inv_ij);
       const ContactForces c = contact_force(pairs(mi, p.material[j]), g, h, dt);
-      buf.force[i] += c.force;
-      buf.force[j] -= c.force;
-      buf.torque[i] += c.rolling_torque - ri * c.n_cross_ft;
-      buf.torque[j] -= c.rolling_torque + rj * c.n_cross_ft;
-      buf.sliding[i] += 0.5 * c.dissipated_sliding;
-      buf.sliding[j] += 0.5 * c.dissipated_sliding;
-      buf.rolling[i] += 0.5 * c.dissipated_rolling;
-      buf.rolling[j] += 0.5 * c.dissipated_rolling;
-      buf.d_sliding += c.dissipated_sliding;
-      buf.d_rolling += c.dissipated_rolling;
-      buf.d_damping += c.dissipated_damping;
-      ++buf.contacts;
+      force[i] += c.force;
+      force[j] -= c.force;
+      torque[i] += c.rolling_torque - ri * c.n_cross_ft;
+      torque[j] -= c.rolling_torque + rj * c.n_cross_ft;
+      sliding[i] += 0.5 * c.dissipated_sliding;
+      sliding[j] += 0.5 * c.dissipated_sliding;
+      rolling[i] += 0.5 * c.dissipated_rolling;
+      rolling[j] += 0.5 * c.dissipated_rolling;
+      d_sliding += c.dissipated_sliding;
+      d_rolling += c.dissipated_rolling;
+      d_damping += c.dissipated_damping;
+      ++contacts;
     }
   }
+  buf.d_sliding += d_sliding;
+  buf.d_rolling += d_rolling;
+  buf.d_damping += d_damping;
+  buf.contacts += contacts;
 }
 
 void Simulation::wall_forces(ThreadBuffers& buf) {

@@ -62,7 +62,9 @@ class Simulation {
   void set_youngs_modulus(int material, double youngs_modulus);
 
  private:
-  struct ThreadBuffers {
+  // One per OpenMP thread, each on its own cache lines: a thread writes only its own buffer in the
+  // contact loops (no atomics), and the fixed-order sum over buffers keeps runs bit-identical.
+  struct alignas(64) ThreadBuffers {
     std::vector<Vec3> force, torque;
     std::vector<double> sliding, rolling;
     std::vector<Vec3> wall_force, wall_torque;
