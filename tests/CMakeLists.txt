@@ -35,3 +35,27 @@ add_test(NAME cli.two_sphere_impact_end_to_end
          COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=run;${PROJECT_SOURCE_DIR}/examples/two_sphere_impact.toml;--quiet"
                  -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/two_sphere_impact -DCHECK_FILE=series.csv
                  -DMIN_LINES=150 -DSECOND_EXPECT=2 ${SIGRAN_CLI_SCRIPT})
+
+# Direct shear data reduction: a synthetic series written by the analysis module (analysis/), its
+# summary.json parsed by Python's json module, and scripts/plot_direct_shear.py run on it. Debian's python3
+# (the one with matplotlib); the plot test is skipped (code 77) where matplotlib is missing.
+add_executable(make_synthetic_series analysis/make_synthetic_series.cpp)
+target_link_libraries(make_synthetic_series PRIVATE sigran sigran_warnings)
+target_include_directories(make_synthetic_series PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+set(SIGRAN_PLOT_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with matplotlib, for the plotting scripts")
+set(SIGRAN_SERIES_DIR ${CMAKE_CURRENT_BINARY_DIR}/analysis_runs/synthetic_series)
+set(SIGRAN_SERIES_CHECK ${CMAKE_CURRENT_SOURCE_DIR}/analysis/check_series_outputs.py)
+add_test(NAME analysis.ShearSeries.generate COMMAND make_synthetic_series ${SIGRAN_SERIES_DIR})
+set_tests_properties(analysis.ShearSeries.generate PROPERTIES FIXTURES_SETUP shear_series)
+if(EXISTS ${SIGRAN_PLOT_PYTHON})
+  add_test(NAME analysis.ShearSeries.summary_json_parses
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${SIGRAN_SERIES_CHECK} json ${SIGRAN_SERIES_DIR})
+  add_test(NAME analysis.plot_direct_shear
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${SIGRAN_SERIES_CHECK} plot ${SIGRAN_SERIES_DIR}
+                   ${PROJECT_SOURCE_DIR}/scripts/plot_direct_shear.py)
+  set_tests_properties(analysis.ShearSeries.summary_json_parses analysis.plot_direct_shear
+                       PROPERTIES FIXTURES_REQUIRED shear_series)
+  set_tests_properties(analysis.plot_direct_shear PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+else()
+  message(STATUS "No ${SIGRAN_PLOT_PYTHON}: the summary.json and plotting tests are not added")
+endif()
