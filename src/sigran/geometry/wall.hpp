@@ -6,6 +6,8 @@
 // velocity every step from the force it measures (the platen servo plugs in here).
 #pragma once
 
+#include <algorithm>
+
 #include <memory>
 #include <string>
 
@@ -22,17 +24,43 @@ class WallController {
   virtual Vec3 velocity(const Wall& wall, double time, double dt) = 0;
 };
 
-// Velocity-limited proportional force servo along the wall normal: it drives the force that particles
-// exert on the wall along -n towards `target_force` (N), with speed gain (m/s per N) and a speed cap.
+// Velocity-limited proportional-integral force servo along the wall normal: it drives the force that
+// particles exert on the wall along -n towards `target_force` (N), with speed gain (m/s per N), an
+// optional integral time (s; 0: proportional only) and a speed cap. The integral removes the steady lag
+// of a purely proportional servo behind a dilating sample; it is frozen while the speed is capped (no
+// wind-up). The measured load is smoothed by an exponential moving average over `filter_steps` steps
+// (1: none): the few grains touching a wall rattle, and a servo that chases each rattle limit-cycles.
 class ForceServo final : public WallController {
  public:
-  ForceServo(double target_force, double gain, double max_speed)
-      : target_force_(target_force), gain_(gain), max_speed_(max_speed) {}
+  ForceServo(double target_force, double gain, double max_speed, double filter_steps = 1.0, double integral_time = 0.0)
+      : target_force_(target_force),
+        gain_(gain),
+        max_speed_(max_speed),
+        filter_weight_(1.0 / std::max(1.0, filter_steps)),
+        integral_time_(integral_time) {}
   Vec3 velocity(const Wall& wall, double time, double dt) override;
   double target_force() const { return target_force_; }
+  double filtered_load() const { return filtered_load_; }
 
  private:
-  double target_force_, gain_, max_speed_;
+  double target_force_, gain_, max_speed_, filter_weight_, integral_time_;
+  double filtered_load_ = 0.0;
+  double integral_ = 0.0;  // N s, of the force error
+  bool started_ = false;
+};
+
+// The seed paper's servo (its eq. 7): per step the wall advances by 1e-3 d_min (S_r - S_t) / S_r along
+// its normal, S_r the required and S_t the measured stress (load / area): a step of 1e-3 d_min per step
+// when unloaded, whatever the time step, so its speed is 1e-3 d_min / dt.
+class PaperServo final : public WallController {
+ public:
+  PaperServo(double target_stress, double area, double d_min)
+      : target_stress_(target_stress), area_(area), d_min_(d_min) {}
+  Vec3 velocity(const Wall& wall, double time, double dt) override;
+  double target_stress() const { return target_stress_; }
+
+ private:
+  double target_stress_, area_, d_min_;
 };
 
 enum class WallMotion { Fixed, Velocity, Controlled };

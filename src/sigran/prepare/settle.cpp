@@ -12,12 +12,13 @@ SettleResult settle(Simulation& sim, const RestCriterion& rest,
   if (rest.check_interval == 0) throw std::invalid_argument("settle: check_interval must be positive");
   SettleResult r;
   const std::uint64_t start = sim.step_count();
+  const double released_before = sim.energy_report().books.gravity_work;
   while (true) {
     sim.run(rest.check_interval);
     const EnergyReport e = sim.energy_report();
     r.time = sim.time();
     r.kinetic = e.now.kinetic();
-    r.released = e.books.gravity_work;
+    r.released = e.books.gravity_work - released_before;
     r.steps = sim.step_count() - start;
     r.at_rest = r.time >= rest.min_time && r.kinetic < rest.kinetic_ratio * r.released;
     if (progress) progress(r);

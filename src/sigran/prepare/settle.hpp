@@ -10,7 +10,7 @@
 
 namespace sigran {
 
-// At rest: kinetic energy below `kinetic_ratio` x the gravity work done since the start of the run
+// At rest: kinetic energy below `kinetic_ratio` x the gravity work done since settle() was called
 // (the potential energy released), checked every `check_interval` steps after `min_time`.
 struct RestCriterion {
   double kinetic_ratio = 1e-6;
@@ -23,7 +23,7 @@ struct SettleResult {
   bool at_rest = false;
   double time = 0.0;         // s, simulation time on return
   double kinetic = 0.0;      // J
-  double released = 0.0;     // J, gravity work since the start of the run
+  double released = 0.0;     // J, gravity work since settle() was called
   std::uint64_t steps = 0;   // taken by this call
 };
 

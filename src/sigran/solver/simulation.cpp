@@ -52,7 +52,8 @@ void Simulation::initialise() {
     if (!(particles.radius[i] > 0.0)) throw std::invalid_argument("particle " + std::to_string(i) + " has a non-positive radius");
     if (d_min == 0.0 || 2 * particles.radius[i] < d_min) d_min = 2 * particles.radius[i];
   }
-  automatic_time_step_ = time_step <= 0.0;
+  // Initialising again (particles or walls added during a preparation) keeps the first choice.
+  if (!initialised_) automatic_time_step_ = time_step <= 0.0;
   update_time_step();
   if (skin <= 0.0) skin = n > 0 ? 0.4 * d_min : 1e-4;
   for (int k = 0; k < 3; ++k) {

@@ -1,0 +1,390 @@
+// Direct shear protocol (see direct_shear.hpp): box, layered deposition, consolidation, shearing, records.
+#include "sigran/shear/direct_shear.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "sigran/core/generate.hpp"
+#include "sigran/geometry/box.hpp"
+#include "sigran/measure/packing.hpp"
+#include "sigran/prepare/settle.hpp"
+
+namespace sigran {
+
+namespace {
+
+constexpr int kGrain = 0, kWall = 1;
+// Random sequential addition of this size range jams near 0.2 solid fraction; 0.15 leaves margin.
+constexpr double kCloudFraction = 0.15;
+constexpr double kBedFraction = 0.62;  // for sizing only; the real value is measured
+
+double wall_thickness(const DirectShearSpec& s) {
+  return s.wall_thickness > 0.0 ? s.wall_thickness : s.shear_displacement + 2e-3;
+}
+
+// Number-mean sphere volume of the scaled distribution (sampled: the box follows the PSD).
+double mean_volume(const DirectShearSpec& s) {
+  std::mt19937_64 rng(12345);
+  double sum = 0.0;
+  const int n = 100000;
+  for (int i = 0; i < n; ++i) sum += std::pow(s.size_scale * s.sizes.sample_diameter(rng), 3);
+  return std::numbers::pi / 6.0 * sum / n;
+}
+
+Wall face(const char* name, Vec3 center, Vec3 u, Vec3 v, double half_u, double half_v, double thickness) {
+  return wall_face(name, center, u, v, half_u, half_v, thickness, kWall);
+}
+
+// Walls 0-4: lower half (floor, x0, x1, y0, y1), then the upper half (x0, x1, y0, y1); without y walls
+// for a periodic slice. Each x wall is `t` thick, more than the shear displacement, so that its solid
+// top (lower half) or bottom (upper half) closes the gap that opens at the shear plane.
+void add_split_box(Simulation& sim, const DirectShearSpec& s, double wall_height, double t) {
+  const double L = s.length, W = s.width, h = s.lower_height, H = wall_height;
+  const double y_half = 0.5 * W + t;  // faces reach past the y walls (or across the periodic width)
+  const double x_half = 0.5 * L + t;
+  const double up = 0.5 * (H - h);
+  sim.walls.push_back(face("floor", {0.5 * L, 0.5 * W, 0}, {1, 0, 0}, {0, 1, 0}, x_half, y_half, t));
+  sim.walls.push_back(face("lower_x0", {0, 0.5 * W, 0.5 * h}, {0, 1, 0}, {0, 0, 1}, y_half, 0.5 * h, t));
+  sim.walls.push_back(face("lower_x1", {L, 0.5 * W, 0.5 * h}, {0, 0, 1}, {0, 1, 0}, 0.5 * h, y_half, t));
+  if (!s.periodic_width) {
+    sim.walls.push_back(face("lower_y0", {0.5 * L, 0, 0.5 * h}, {0, 0, 1}, {1, 0, 0}, 0.5 * h, x_half, t));
+    sim.walls.push_back(face("lower_y1", {0.5 * L, W, 0.5 * h}, {1, 0, 0}, {0, 0, 1}, x_half, 0.5 * h, t));
+  }
+  sim.walls.push_back(face("upper_x0", {0, 0.5 * W, h + up}, {0, 1, 0}, {0, 0, 1}, y_half, up, t));
+  sim.walls.push_back(face("upper_x1", {L, 0.5 * W, h + up}, {0, 0, 1}, {0, 1, 0}, up, y_half, t));
+  if (!s.periodic_width) {
+    sim.walls.push_back(face("upper_y0", {0.5 * L, 0, h + up}, {0, 0, 1}, {1, 0, 0}, up, x_half, t));
+    sim.walls.push_back(face("upper_y1", {0.5 * L, W, h + up}, {1, 0, 0}, {0, 0, 1}, x_half, up, t));
+  }
+}
+
+bool is_lower(const Wall& w) { return w.name == "floor" || w.name.rfind("lower_", 0) == 0; }
+bool is_upper(const Wall& w) { return w.name.rfind("upper_", 0) == 0 || w.name == "platen"; }
+
+void set_contacts(Simulation& sim, const DirectShearSpec& s, double grain_friction) {
+  PairInput grains;
+  grains.sliding_friction = grain_friction;
+  grains.rolling_friction = s.rolling_friction;
+  grains.damping_ratio = s.damping_ratio;
+  PairInput walls = grains;
+  walls.sliding_friction = s.wall_friction;
+  sim.set_pair(kGrain, kGrain, grains);
+  sim.set_pair(kGrain, kWall, walls);
+}
+
+double deposition_friction(const DirectShearSpec& s) {
+  return s.deposition_friction >= 0.0 ? s.deposition_friction : s.sliding_friction;
+}
+
+double bed_top(const Particles& p) {
+  double top = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) top = std::max(top, p.position[i].z + p.radius[i]);
+  return top;
+}
+
+double solids_volume(const Particles& p) {
+  double v = 0.0;
+  for (double r : p.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  return v;
+}
+
+void report(const StageProgress& progress, const std::string& stage, double fraction, const Simulation& sim) {
+  if (progress) progress(stage, fraction, sim);
+}
+
+}  // namespace
+
+DirectShearPlan plan(const DirectShearSpec& s) {
+  if (!(s.length > 0 && s.width > 0 && s.lower_height > 0)) throw std::invalid_argument("box dimensions must be positive");
+  if (s.layers < 1) throw std::invalid_argument("layers must be at least 1");
+  DirectShearPlan p;
+  p.d_min = s.size_scale * s.sizes.min_diameter();
+  p.d_max = s.size_scale * s.sizes.max_diameter();
+  p.d50 = s.size_scale * s.sizes.percentile(0.5);
+  p.area = s.length * s.width;
+  const double v = mean_volume(s);
+  p.count = s.count > 0 ? s.count : static_cast<std::size_t>(std::llround(kBedFraction * p.area * s.sample_height / v));
+  const double height = static_cast<double>(p.count) * v / (kBedFraction * p.area);
+  const double cloud = static_cast<double>(p.count) / s.layers * v / (kCloudFraction * p.area);
+  p.box_wall_height = std::max(height, s.lower_height) + cloud + 2.0 * p.d_max;
+  Material g = s.grain;
+  if (g.shear_modulus <= 0.0) g.shear_modulus = g.youngs_modulus / (2.0 * (1.0 + g.poisson_ratio));
+  p.time_step = s.time_step_fraction * rayleigh_time_step(0.5 * p.d_min, g);
+  return p;
+}
+
+double shear_velocity(const DirectShearSpec& s, double normal_stress) {
+  if (s.shear_velocity > 0.0) return s.shear_velocity;
+  return 10.0 * s.inertial_number * std::sqrt(normal_stress / s.grain.density);
+}
+
+double inertial_number(const DirectShearSpec& s, double normal_stress, double velocity) {
+  return velocity / 10.0 * std::sqrt(s.grain.density / normal_stress);
+}
+
+Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const StageProgress& progress) {
+  const DirectShearPlan pl = plan(s);
+  const double t = wall_thickness(s);
+  Simulation sim;
+  Material grain = s.grain;
+  const double pour_youngs = s.deposition_youngs_modulus > 0.0 ? s.deposition_youngs_modulus : grain.youngs_modulus;
+  if (pour_youngs != grain.youngs_modulus) grain.shear_modulus = 0.0;  // follows E and nu while soft
+  grain.youngs_modulus = pour_youngs;
+  sim.pairs = PairTable({grain, s.wall});
+  set_contacts(sim, s, deposition_friction(s));
+  sim.gravity = {0, 0, -9.81};
+  sim.time_step_fraction = s.deposition_time_step_fraction;
+  add_split_box(sim, s, pl.box_wall_height, t);
+  const double margin = pl.d_max + 1e-3;
+  sim.domain.lo = {-t - margin, s.periodic_width ? 0.0 : -t - margin, -t - margin};
+  sim.domain.hi = {s.length + s.shear_displacement + t + margin, s.periodic_width ? s.width : s.width + t + margin,
+                   pl.box_wall_height + margin};
+  sim.domain.periodic = {false, s.periodic_width, false};
+
+  std::mt19937_64 rng(s.seed);
+  std::size_t placed = 0;
+  for (int layer = 0; layer < s.layers; ++layer) {
+    const std::size_t want = (pl.count - placed) / static_cast<std::size_t>(s.layers - layer);
+    PlacementRequest req;
+    const double eps = 1e-6;
+    const double floor = sim.particles.size() ? bed_top(sim.particles) + eps : eps;
+    req.lo = {eps, 0.0, floor};
+    req.hi = {s.length - eps, s.width, pl.box_wall_height - eps};
+    if (!s.periodic_width) {
+      req.lo.y = eps;
+      req.hi.y = s.width - eps;
+    }
+    req.count = want;
+    req.radius_min = 0.5 * pl.d_min;
+    req.radius_max = 0.5 * pl.d_max;
+    req.seed = rng();
+    const Placement placement =
+        place_spheres(req, [&](std::mt19937_64& g) { return 0.5 * s.size_scale * s.sizes.sample_diameter(g); });
+    if (!placement.complete)
+      throw std::runtime_error("sample preparation: layer " + std::to_string(layer + 1) + " placed only " +
+                               std::to_string(placement.position.size()) + " of " + std::to_string(want) +
+                               " particles above the bed; the box walls are too low for the cloud");
+    for (std::size_t i = 0; i < placement.position.size(); ++i)
+      sim.particles.add(placement.position[i], {}, {}, placement.radius[i], s.grain.density, kGrain);
+    placed += placement.position.size();
+    sim.initialise();
+    RestCriterion rest;
+    rest.kinetic_ratio = s.rest_kinetic_ratio;
+    rest.min_time = sim.time() + 0.05;
+    rest.max_time = sim.time() + s.max_layer_time;
+    rest.check_interval = 1000;
+    const std::string stage = "layer " + std::to_string(layer + 1) + "/" + std::to_string(s.layers);
+    const double t0 = sim.time();
+    const SettleResult r = settle(sim, rest, [&](const SettleResult& now) {
+      report(progress, stage, std::min(1.0, (now.time - t0) / s.max_layer_time), sim);
+    });
+    rep.at_rest = rep.at_rest && r.at_rest;
+    if (sim.lost_particles() > 0) throw std::runtime_error("sample preparation: particles left the box in " + stage);
+  }
+  if (pour_youngs != s.grain.youngs_modulus) {
+    const int stages = static_cast<int>(std::ceil(std::log(s.grain.youngs_modulus / pour_youngs) / std::log(1.3)));
+    ramp_stiffness(sim, kGrain, s.grain.youngs_modulus, 1.3, 600, [&](int stage, double) {
+      report(progress, "stiffening", static_cast<double>(stage) / std::max(1, stages), sim);
+    });
+    // The grain's own shear modulus, if it was given, once at full stiffness.
+    if (s.grain.shear_modulus > 0.0) sim.pairs.set_elastic(kGrain, s.grain.youngs_modulus, s.grain.shear_modulus);
+    RestCriterion rest;
+    rest.kinetic_ratio = s.rest_kinetic_ratio;
+    rest.min_time = sim.time();
+    rest.max_time = sim.time() + 0.2 * s.max_layer_time;
+    rest.check_interval = 1000;
+    settle(sim, rest);
+  }
+  if (sim.lost_particles() > 0) throw std::runtime_error("sample preparation: particles left the box");
+
+  rep.count = sim.particles.size();
+  rep.time = sim.time();
+  rep.steps = sim.step_count();
+  const double top = bed_top(sim.particles);
+  const double m = pl.d_max;
+  const double x_lo = s.periodic_width ? 0.0 : m;
+  rep.solid_fraction = solid_fraction(sim.particles, {m, x_lo, m}, {s.length - m, s.width - x_lo, top - m}, 100);
+  if (s.periodic_width) {
+    // The lattice probe does not see periodic images; sample away from the y boundary in two halves.
+    rep.solid_fraction =
+        0.5 * (solid_fraction(sim.particles, {m, 0.0 + m, m}, {s.length - m, 0.5 * s.width, top - m}, 80) +
+               solid_fraction(sim.particles, {m, 0.5 * s.width, m}, {s.length - m, s.width - m, top - m}, 80));
+  }
+  rep.height = solids_volume(sim.particles) / (pl.area * rep.solid_fraction);
+  rep.coordination = coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, true);
+  return sim;
+}
+
+ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double normal_stress,
+                             const StageProgress& progress) {
+  if (!(normal_stress > 0.0)) throw std::invalid_argument("normal stress must be positive");
+  const DirectShearPlan pl = plan(s);
+  const double t = wall_thickness(s);
+  ShearReport out;
+  out.normal_stress = normal_stress;
+  out.velocity = shear_velocity(s, normal_stress);
+  out.inertial_number = inertial_number(s, normal_stress, out.velocity);
+  const double area = pl.area;
+  const double target_force = normal_stress * area;
+
+  // The platen: a face over the whole box, carried horizontally by the upper half (never moves in x).
+  const double top = bed_top(sim.particles);
+  Wall platen = face("platen", {0.5 * s.length, 0.5 * s.width, top + 0.25 * pl.d_min}, {0, 1, 0}, {1, 0, 0},
+                     0.5 * s.width + (s.periodic_width ? t : 0.0), 0.5 * s.length, t);
+  platen.motion = WallMotion::Controlled;
+  const double sample_height = std::max(top, s.lower_height);
+  if (s.servo == ServoKind::Paper) {
+    platen.controller = std::make_shared<PaperServo>(normal_stress, area, pl.d_min);
+  } else {
+    // Bed stiffness estimate for Hertzian packings, K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at
+    // 200 kPa: about 200 MPa); the gain gives a response time of servo_response_steps steps, and the
+    // speed cap is the shear velocity (dilation is slower than that).
+    const double bulk = 0.2 * std::cbrt(s.grain.youngs_modulus * s.grain.youngs_modulus * normal_stress);
+    const double stiffness = bulk * area / sample_height;
+    const double response = s.servo_response_steps * pl.time_step;  // s
+    const double gain = 1.0 / (stiffness * response);
+    platen.controller =
+        std::make_shared<ForceServo>(target_force, gain, out.velocity, s.servo_filter_steps, 4.0 * response);
+  }
+  sim.walls.push_back(platen);
+  sim.time_step_fraction = s.time_step_fraction;  // the automatic step follows at initialise()
+  sim.initialise();
+  const std::size_t platen_index = sim.walls.size() - 1;
+  auto platen_stress = [&] { return sim.walls[platen_index].force_from_particles.z / area; };
+
+  // Consolidation: the mean stress over a window of 2000 steps within the tolerance, twice in a row
+  // (the second window after the friction is restored to its shearing value).
+  const std::uint64_t window = 2000;
+  const double t_start = sim.time();
+  const double max_time = 0.5;  // s of simulated time
+  int good_windows = 0;
+  bool restored = deposition_friction(s) == s.sliding_friction;
+  while (true) {
+    double sum = 0.0;
+    for (std::uint64_t k = 0; k < window; ++k) {
+      sim.step();
+      sum += platen_stress();
+    }
+    const double mean = sum / static_cast<double>(window);
+    out.consolidation.stress = mean;
+    out.consolidation.deviation = mean / normal_stress - 1.0;
+    report(progress, "consolidation", std::min(1.0, (sim.time() - t_start) / max_time), sim);
+    if (std::getenv("SIGRAN_DEBUG_SERVO"))
+      std::fprintf(stderr, "servo t %.4f mean %.4g kPa platen z %.5f v %.3g\n", sim.time() - t_start, mean / 1e3,
+                   sim.walls[platen_index].center.z, sim.walls[platen_index].velocity.z);
+    if (std::fabs(out.consolidation.deviation) < s.stress_tolerance) {
+      if (!restored) {
+        set_contacts(sim, s, s.sliding_friction);
+        restored = true;
+        good_windows = 0;
+      } else if (++good_windows >= 2) {
+        break;
+      }
+    } else {
+      good_windows = 0;
+    }
+    if (sim.time() - t_start > max_time) {
+      throw std::runtime_error("consolidation did not hold " + std::to_string(normal_stress / 1e3) +
+                               " kPa within " + std::to_string(s.stress_tolerance * 100) + " % in " +
+                               std::to_string(max_time) + " s (mean " + std::to_string(mean / 1e3) +
+                               " kPa): check the servo settings");
+    }
+  }
+  out.consolidation.reached = true;
+  out.consolidation.time = sim.time() - t_start;
+  out.consolidation.platen_height = sim.walls[platen_index].center.z;
+
+  // Shearing.
+  for (Wall& w : sim.walls)
+    if (is_lower(w)) {
+      w.motion = WallMotion::Velocity;
+      w.velocity = {out.velocity, 0, 0};
+    }
+  const EnergyReport start = sim.energy_report();
+  const double z0 = sim.walls[platen_index].center.z;
+  const double x0 = sim.walls[0].center.x;
+  const double solids = solids_volume(sim.particles);
+  double next_record = 0.0;
+  double error_sum = 0.0;
+  std::uint64_t error_count = 0;
+  const double t_shear = sim.time();
+  while (true) {
+    const double d = sim.walls[0].center.x - x0;
+    const double stress_error = std::fabs(platen_stress() / normal_stress - 1.0);
+    error_sum += stress_error;
+    ++error_count;
+    if (d > 0.02 * s.shear_displacement) out.max_stress_error = std::max(out.max_stress_error, stress_error);
+    if (d >= next_record - 1e-15 || d >= s.shear_displacement) {
+      ShearRow row;
+      row.time = sim.time() - t_shear;
+      row.shear_displacement = d;
+      for (const Wall& w : sim.walls) {
+        if (is_upper(w)) row.shear_force += w.force_from_particles.x;
+        if (is_lower(w)) row.shear_force_lower -= w.force_from_particles.x;
+      }
+      row.normal_force = sim.walls[platen_index].force_from_particles.z;
+      row.area_corrected = s.width * (s.length - d);
+      row.tau_nominal = row.shear_force / area;
+      row.tau_corrected = row.shear_force / row.area_corrected;
+      row.sigma_n = row.normal_force / area;
+      row.stress_ratio = row.normal_force > 0.0 ? row.shear_force / row.normal_force : 0.0;
+      const double z = sim.walls[platen_index].center.z;
+      row.vertical_displacement = z - z0;
+      row.solid_fraction = solids / (area * z);
+      row.coordination = coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, true);
+      row.energy = sim.energy_report();
+      row.energy.initial = start.now;
+      row.energy.books.boundary_work -= start.books.boundary_work;
+      row.energy.books.gravity_work -= start.books.gravity_work;
+      row.energy.books.sliding -= start.books.sliding;
+      row.energy.books.rolling -= start.books.rolling;
+      row.energy.books.damping -= start.books.damping;
+      out.rows.push_back(row);
+      next_record += s.record_interval;
+      // A particle outside the box is a bug of the box (the lips should hold every one).
+      const Particles& p = sim.particles;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const Vec3 x = p.position[i];
+        const bool outside = x.z < -pl.d_max || x.z > z + pl.d_max || x.x < -pl.d_max ||
+                             x.x > s.length + d + pl.d_max ||
+                             (!s.periodic_width && (x.y < -pl.d_max || x.y > s.width + pl.d_max));
+        if (outside) ++out.lost;
+      }
+      if (out.lost > 0)
+        throw std::runtime_error("direct shear: " + std::to_string(out.lost) + " particle(s) left the box at " +
+                                 std::to_string(d * 1e3) + " mm of shear displacement");
+      report(progress, "shearing", d / s.shear_displacement, sim);
+      if (d >= s.shear_displacement) break;
+    }
+    sim.step();
+  }
+  out.mean_stress_error = error_sum / static_cast<double>(error_count);
+  return out;
+}
+
+std::string shear_rows_csv(const std::vector<ShearRow>& rows) {
+  std::ostringstream os;
+  os.precision(10);
+  os << "time_s,shear_displacement_m,shear_force_N,shear_force_lower_N,normal_force_N,area_corrected_m2,"
+        "tau_nominal_Pa,tau_corrected_Pa,sigma_n_Pa,stress_ratio,vertical_displacement_m,solid_fraction,"
+        "coordination,kinetic_J,elastic_J,boundary_work_J,gravity_work_J,dissipated_sliding_J,"
+        "dissipated_rolling_J,dissipated_damping_J,closure_error_J\n";
+  for (const ShearRow& r : rows) {
+    const EnergyReport& e = r.energy;
+    os << r.time << ',' << r.shear_displacement << ',' << r.shear_force << ',' << r.shear_force_lower << ','
+       << r.normal_force << ',' << r.area_corrected << ',' << r.tau_nominal << ',' << r.tau_corrected << ','
+       << r.sigma_n << ',' << r.stress_ratio << ',' << r.vertical_displacement << ',' << r.solid_fraction << ','
+       << r.coordination << ',' << e.now.kinetic() << ',' << e.now.elastic() << ',' << e.books.boundary_work << ','
+       << e.books.gravity_work << ',' << e.books.sliding << ',' << e.books.rolling << ',' << e.books.damping << ','
+       << e.closure_error() << '\n';
+  }
+  return os.str();
+}
+
+}  // namespace sigran

@@ -1,0 +1,138 @@
+// The direct shear test of ../shared/spec/direct-shear.md: a split box with lips (walls thicker than the
+// shear displacement, so that no particle can leave when the halves slide apart), sample preparation in
+// layers, consolidation under a servo-controlled platen, shearing of the lower half at constant velocity,
+// and the recorded series. SI units throughout (m, s, Pa, N, J).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "sigran/core/material.hpp"
+#include "sigran/core/size_distribution.hpp"
+#include "sigran/solver/simulation.hpp"
+
+namespace sigran {
+
+enum class ServoKind {
+  Proportional,  // velocity-limited proportional servo (the default: holds the stress without kicks)
+  Paper,         // the seed's eq. 7
+};
+
+struct DirectShearSpec {
+  // Box: x is the shear direction, z is up; the shear plane is z = lower_height.
+  double length = 0.055, width = 0.055;  // m, inside
+  double lower_height = 0.010;           // m
+  bool periodic_width = false;  // a periodic slice across y (no y walls) instead of the full width
+  double wall_thickness = 0.0;  // m; 0: the shear displacement plus 2 mm (the lips)
+
+  // Materials and contacts (the seed's Tables 1 and 2).
+  Material grain{"glass", 6.89e10, 2.96e10, 0.21, 2450.0};
+  Material wall{"steel", 2.0e11, 0.0, 0.3, 7850.0};
+  double sliding_friction = 0.2, wall_friction = 0.3;
+  double rolling_friction = 5e-6;  // m
+  double damping_ratio = 1.0;
+
+  // Sample.
+  SizeDistribution sizes = SizeDistribution::seed_glass_beads();
+  double size_scale = 1.0;      // diameters multiplied by this (a scaling of the quick default)
+  std::size_t count = 0;        // target particle count; 0: from sample_height
+  double sample_height = 0.02;  // m, target height when count == 0
+  int layers = 3;
+  std::uint64_t seed = 1;
+  double deposition_friction = -1.0;       // mu_s while depositing and consolidating; < 0: sliding_friction
+  double deposition_youngs_modulus = 0.0;  // Pa, softer grains while pouring; 0: the grain's own
+  double rest_kinetic_ratio = 1e-5;        // at rest: E_kin below this x the potential energy released
+  double max_layer_time = 1.0;             // s of simulated time per layer before giving up
+
+  // Consolidation and shearing.
+  ServoKind servo = ServoKind::Proportional;
+  double servo_response_steps = 1600;  // proportional servo: response time in time steps
+  double servo_filter_steps = 400;     // proportional servo: smoothing of the measured load, steps
+  double stress_tolerance = 0.01;     // consolidation holds when the mean stress is within this
+  double shear_displacement = 8e-3;   // m
+  double inertial_number = 1e-3;      // the shear velocity follows from it unless shear_velocity > 0
+  double shear_velocity = 0.0;        // m/s
+  double record_interval = 2e-5;      // m of shear displacement between rows
+  // Time step of consolidation and shearing, as a fraction of the Rayleigh step. With the paper's damping
+  // (beta = 1) the explicit tangential damping of a dense sheared packing is unstable at 0.2 and
+  // marginal at 0.1 (the damping books turn negative: measured on a 1000-grain slice at 100 kPa), so
+  // 0.05; deposition runs at 0.2 (gravity-level forces).
+  double time_step_fraction = 0.05;
+  double deposition_time_step_fraction = 0.2;
+};
+
+// Size and derived quantities of a spec, before anything runs (for the up-front estimate).
+struct DirectShearPlan {
+  std::size_t count = 0;  // particles
+  double d50 = 0.0, d_min = 0.0, d_max = 0.0;  // m, after size_scale (d50 by mass)
+  double box_wall_height = 0.0;  // m, tall enough for the deposition clouds
+  double time_step = 0.0;        // s, at the shearing stiffness
+  double area = 0.0;             // m^2, nominal
+};
+DirectShearPlan plan(const DirectShearSpec& spec);
+
+// The shear velocity for a normal stress: from the inertial number I = gamma_dot d50 sqrt(rho / sigma)
+// with gamma_dot = v / (10 d50), i.e. v = 10 I sqrt(sigma / rho); or the fixed one.
+double shear_velocity(const DirectShearSpec& spec, double normal_stress);
+double inertial_number(const DirectShearSpec& spec, double normal_stress, double velocity);
+
+struct SampleReport {
+  std::size_t count = 0;
+  double height = 0.0;          // m, mean top of the bed (highest sphere tops, averaged)
+  double solid_fraction = 0.0;  // bulk, of the box below the height
+  double coordination = 0.0;    // rattler-free
+  double time = 0.0;            // s of simulated time
+  std::uint64_t steps = 0;
+  bool at_rest = true;          // every layer met the rest criterion
+};
+
+// Progress reports: a stage name and the fraction of it done.
+using StageProgress = std::function<void(const std::string& stage, double fraction, const Simulation&)>;
+
+// Builds the box and deposits the sample layer by layer; returns the simulation (at the shearing
+// stiffness, at rest, platen not yet in place) and the report. Throws std::runtime_error on failure.
+Simulation prepare_sample(const DirectShearSpec& spec, SampleReport& report, const StageProgress& progress = {});
+
+// One row of the recorded series.
+struct ShearRow {
+  double time = 0, shear_displacement = 0;            // s, m
+  double shear_force = 0, shear_force_lower = 0;      // N: on the upper half + platen; on the lower half
+  double normal_force = 0;                            // N, on the platen
+  double area_corrected = 0;                          // m^2, W (L - d)
+  double tau_nominal = 0, tau_corrected = 0, sigma_n = 0;  // Pa
+  double stress_ratio = 0;                            // tau_nominal / sigma_n
+  double vertical_displacement = 0;                   // m, platen rise since the start of shearing
+  double solid_fraction = 0, coordination = 0;
+  EnergyReport energy;
+};
+
+struct ConsolidationReport {
+  double stress = 0.0;      // Pa, mean over the final window
+  double deviation = 0.0;   // relative, of that mean from the target
+  double platen_height = 0.0;  // m
+  double time = 0.0;        // s spent
+  bool reached = false;
+};
+
+struct ShearReport {
+  double normal_stress = 0.0;  // Pa, target
+  double velocity = 0.0, inertial_number = 0.0;
+  ConsolidationReport consolidation;
+  std::vector<ShearRow> rows;
+  double mean_stress_error = 0.0;  // relative, during shearing
+  double max_stress_error = 0.0;   // relative, instantaneous, during shearing (after the first 2 % of d)
+  std::size_t lost = 0;            // particles outside the box (must be 0)
+};
+
+// Installs the platen above the bed, consolidates to `normal_stress`, restores the shearing friction,
+// shears. `sim` is the prepared sample (a copy per test). Throws std::runtime_error when a particle
+// leaves the box or the consolidation fails.
+ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& spec, double normal_stress,
+                             const StageProgress& progress = {});
+
+// The series as CSV (header + one row per record), columns named with units.
+std::string shear_rows_csv(const std::vector<ShearRow>& rows);
+
+}  // namespace sigran

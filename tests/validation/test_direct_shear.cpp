@@ -1,0 +1,69 @@
+// A small direct shear test end to end (periodic slice, coarse and softened grains): the sample is
+// prepared in three layers and comes to rest, the servo holds the normal stress (mean error below 1 %,
+// instantaneous below 5 % during shear), no particle leaves the split box, and the energy books of the
+// shearing stage close.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include "sigran/shear/direct_shear.hpp"
+
+using namespace sigran;
+
+namespace {
+
+DirectShearSpec small_box() {
+  DirectShearSpec s;
+  s.length = 0.03;
+  s.width = 0.01;
+  s.periodic_width = true;
+  s.lower_height = 0.008;
+  s.sample_height = 0.016;
+  s.size_scale = 2.0;  // 1-4 mm beads: about 1000 of them
+  s.grain.youngs_modulus = 5e8;
+  s.grain.shear_modulus = 0.0;
+  s.deposition_youngs_modulus = 5e6;
+  s.deposition_friction = 0.05;
+  s.shear_displacement = 1.5e-3;
+  s.record_interval = 5e-5;
+  return s;
+}
+
+}  // namespace
+
+TEST(DirectShear, SmallSampleHoldsStressAndLosesNoParticle) {
+  const DirectShearSpec spec = small_box();
+  const auto t0 = std::chrono::steady_clock::now();
+  SampleReport sample;
+  Simulation sim = prepare_sample(spec, sample);
+  const auto t1 = std::chrono::steady_clock::now();
+  std::printf("sample: %zu particles, height %.2f mm, phi %.4f, Z %.2f, %llu steps, %.1f s\n", sample.count,
+              sample.height * 1e3, sample.solid_fraction, sample.coordination,
+              static_cast<unsigned long long>(sample.steps), std::chrono::duration<double>(t1 - t0).count());
+  const ShearReport r = run_direct_shear(sim, spec, 100e3);
+  const auto t2 = std::chrono::steady_clock::now();
+  double peak = 0.0;
+  for (const ShearRow& row : r.rows) peak = std::max(peak, row.stress_ratio);
+  const ShearRow& last = r.rows.back();
+  std::printf("shear: v %.4f m/s, I %.1e, consolidation %.4f s (dev %.2e), rows %zu, peak ratio %.3f, final ratio %.3f, "
+              "dz %.3f mm, stress error mean %.2e max %.2e, closure %.2e of %.3e J, %.1f s\n",
+              r.velocity, r.inertial_number, r.consolidation.time, r.consolidation.deviation, r.rows.size(), peak,
+              last.stress_ratio, last.vertical_displacement * 1e3, r.mean_stress_error, r.max_stress_error,
+              last.energy.closure_error(), last.energy.input(), std::chrono::duration<double>(t2 - t1).count());
+  std::ofstream("direct_shear_small.csv") << shear_rows_csv(r.rows);  // for inspection, in the build dir
+  EXPECT_TRUE(sample.at_rest);
+  EXPECT_EQ(r.lost, 0u);
+  EXPECT_TRUE(r.consolidation.reached);
+  EXPECT_LT(r.mean_stress_error, 0.01);
+  EXPECT_LT(r.max_stress_error, 0.05);
+  EXPECT_NEAR(last.shear_displacement, spec.shear_displacement, spec.record_interval);
+  // The books of the shearing stage: damping dissipates (a negative book is the signature of an unstable
+  // explicit damping, see DirectShearSpec::time_step_fraction) and the closure is within 1 % of the work.
+  EXPECT_GT(last.energy.books.damping, 0.0);
+  EXPECT_LT(std::fabs(last.energy.closure_error()), 0.01 * last.energy.input());
+  EXPECT_GT(peak, 0.3);  // a frictional granular sample resists: 0.3-1 for beads at mu = 0.2
+  EXPECT_LT(peak, 1.2);
+}
