@@ -41,12 +41,7 @@ constexpr std::string_view kWallKeys[] = {"name",      "material", "center",   "
                                           "thickness", "motion",   "velocity", "target_force", "gain", "max_speed"};
 constexpr std::string_view kOutputKeys[] = {"directory", "interval", "track", "trajectory_interval"};
 
-struct Section {
-  std::string_view name;
-  bool array;  // [[name]] entries rather than one [name] table
-  std::span<const std::string_view> keys;
-};
-constexpr Section kSections[] = {
+constexpr OverrideSection kSections[] = {
     {"simulation", false, kSimulationKeys}, {"domain", false, kDomainKeys},
     {"materials", true, kMaterialKeys},     {"interactions", true, kInteractionKeys},
     {"particles", true, kParticleKeys},     {"generate", true, kGenerateKeys},
@@ -502,6 +497,13 @@ std::uint64_t steps_for(double duration, double dt) {
 }
 
 void apply_overrides(toml::table& root, const std::vector<std::string>& overrides) {
+  apply_overrides(root, overrides, kSections);
+}
+
+void apply_overrides(toml::table& root, const std::vector<std::string>& overrides,
+                     std::span<const OverrideSection> schema) {
+  std::vector<std::string_view> section_names;
+  for (const OverrideSection& s : schema) section_names.push_back(s.name);
   for (const std::string& text : overrides) {
     const std::string where = std::string(override_source_prefix) + text;
     auto error = [&](const std::string& reason) { return ConfigError(where + ": " + reason); };
@@ -516,10 +518,10 @@ void apply_overrides(toml::table& root, const std::vector<std::string>& override
       if (e == std::string::npos) break;
       b = e + 1;
     }
-    const auto section = std::find_if(std::begin(kSections), std::end(kSections),
-                                      [&](const Section& s) { return s.name == parts[0]; });
-    if (section == std::end(kSections))
-      throw error("key '" + path + "': unknown section '" + parts[0] + "' (sections: " + join(kRootKeys) + ")");
+    const auto section = std::find_if(schema.begin(), schema.end(),
+                                      [&](const OverrideSection& s) { return s.name == parts[0]; });
+    if (section == schema.end())
+      throw error("key '" + path + "': unknown section '" + parts[0] + "' (sections: " + join(section_names) + ")");
     const std::string shape = section->array ? std::string(section->name) + ".INDEX.KEY" : std::string(section->name) + ".KEY";
     if (parts.size() != (section->array ? 3u : 2u)) throw error("key '" + path + "': expected " + shape);
     toml::table* dest = nullptr;
@@ -585,7 +587,7 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
 std::string format_scenario(const toml::table& root) {
   std::ostringstream os;
   std::vector<std::string_view> sections;
-  for (const Section& s : kSections) sections.push_back(s.name);
+  for (const OverrideSection& s : kSections) sections.push_back(s.name);
   for (const auto& [key, value] : root)  // stray root keys must precede every table
     if (!value.is_table() && !value.is_array_of_tables()) {
       os << toml::key(key) << " = ";
@@ -603,7 +605,7 @@ std::string format_scenario(const toml::table& root) {
       }
     }
   };
-  for (const Section& s : kSections)
+  for (const OverrideSection& s : kSections)
     if (const toml::node* n = root.get(s.name)) write_section(s.name, *n, s.keys);
   for (const auto& [key, value] : root)
     if ((value.is_table() || value.is_array_of_tables()) &&

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -46,6 +47,18 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
 // TOML is taken as a string); array-of-tables entries are addressed by index ("walls.2.velocity").
 // A path outside the schema, or an index past the end, is a ConfigError naming the override.
 void apply_overrides(toml::table& root, const std::vector<std::string>& overrides);
+
+// One section an override may address, and the keys it allows: a [name] table ("name.KEY") or
+// [[name]] entries ("name.INDEX.KEY").
+struct OverrideSection {
+  std::string_view name;
+  bool array = false;
+  std::span<const std::string_view> keys;
+};
+// The same for any file format with one level of sections (the direct shear configuration uses it);
+// the overload above passes the scenario schema.
+void apply_overrides(toml::table& root, const std::vector<std::string>& overrides,
+                     std::span<const OverrideSection> schema);
 
 // The resolved table as TOML, sections and keys in schema order, floats in shortest round-trip form.
 std::string format_scenario(const toml::table& root);

@@ -119,6 +119,19 @@ std::optional<std::string> read_value(const toml::node& n, std::vector<std::stri
   return std::nullopt;
 }
 
+std::optional<std::string> read_value(const toml::node& n, std::vector<double>& out) {
+  const toml::array* a = n.as_array();
+  if (!a) return got("an array of numbers", n);
+  out.clear();
+  for (std::size_t k = 0; k < a->size(); ++k) {
+    const auto x = number(*a->get(k));
+    if (!x) return "expected an array of numbers, element " + std::to_string(k) + " is " + type_name(*a->get(k));
+    if (!std::isfinite(*x)) return "element " + std::to_string(k) + " is not finite";
+    out.push_back(*x);
+  }
+  return std::nullopt;
+}
+
 TableReader::TableReader(const toml::table& table, std::string path, const std::string& file,
                          std::span<const std::string_view> allowed)
     : table_(&table), path_(std::move(path)), file_(file), allowed_(allowed) {

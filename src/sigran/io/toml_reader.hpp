@@ -39,6 +39,7 @@ std::optional<std::string> read_value(const toml::node& n, Vec3& out);
 std::optional<std::string> read_value(const toml::node& n, std::array<double, 2>& out);
 std::optional<std::string> read_value(const toml::node& n, std::array<bool, 3>& out);
 std::optional<std::string> read_value(const toml::node& n, std::vector<std::string>& out);
+std::optional<std::string> read_value(const toml::node& n, std::vector<double>& out);
 
 class TableReader {
  public:

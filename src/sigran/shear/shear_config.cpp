@@ -1,0 +1,323 @@
+// Direct shear configuration reader (see shear_config.hpp): the schema section by section, each value
+// range-checked where it is read, then the checks that tie sections together (lips against the shear
+// displacement, record interval, box against the grain size), each located at the key it is about.
+#include "sigran/shear/shear_config.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+namespace sigran {
+
+namespace {
+
+// ---- schema ----
+constexpr std::string_view kRootKeys[] = {"test",   "box",           "grain", "wall",  "contact",
+                                          "sample", "consolidation", "shear", "output"};
+constexpr std::string_view kTestKeys[] = {"kind", "description", "normal_stresses", "threads"};
+constexpr std::string_view kBoxKeys[] = {"length", "width", "lower_height", "periodic_width",
+                                         "wall_thickness"};
+constexpr std::string_view kMaterialKeys[] = {"youngs_modulus", "shear_modulus", "poisson_ratio", "density"};
+constexpr std::string_view kContactKeys[] = {"sliding_friction", "wall_friction", "rolling_friction",
+                                             "damping_ratio"};
+constexpr std::string_view kSampleKeys[] = {"sizes",
+                                            "size_scale",
+                                            "count",
+                                            "height",
+                                            "layers",
+                                            "seed",
+                                            "deposition_friction",
+                                            "deposition_youngs_modulus",
+                                            "rest_kinetic_ratio",
+                                            "max_layer_time"};
+constexpr std::string_view kSizesKeys[] = {"diameters", "passing", "basis"};
+constexpr std::string_view kConsolidationKeys[] = {"servo", "response_steps", "filter_steps", "tolerance"};
+constexpr std::string_view kShearKeys[] = {"displacement",       "inertial_number",
+                                           "velocity",           "record_interval",
+                                           "time_step_fraction", "deposition_time_step_fraction"};
+constexpr std::string_view kOutputKeys[] = {"directory"};
+
+constexpr OverrideSection kSchema[] = {
+    {"test", false, kTestKeys},
+    {"box", false, kBoxKeys},
+    {"grain", false, kMaterialKeys},
+    {"wall", false, kMaterialKeys},
+    {"contact", false, kContactKeys},
+    {"sample", false, kSampleKeys},
+    {"consolidation", false, kConsolidationKeys},
+    {"shear", false, kShearKeys},
+    {"output", false, kOutputKeys},
+};
+
+std::string num(double x) {
+  std::ostringstream s;
+  s.precision(6);
+  s << x;
+  return s.str();
+}
+
+std::string one_line(std::string_view s) {
+  std::string out(s);
+  std::replace(out.begin(), out.end(), '\n', ' ');
+  return out;
+}
+
+// Every section but [test] is optional: an absent one reads as empty, so every key takes its default.
+TableReader section(const TableReader& top, std::string_view key, std::span<const std::string_view> keys) {
+  static const toml::table empty;
+  return top.has(key) ? top.table(key, keys) : TableReader(empty, std::string(key), top.file(), keys);
+}
+
+// Of two keys that exclude each other, the one further down the file (or set on the command line),
+// so that the message points at the line that made the pair.
+std::string_view later(const TableReader& t, std::string_view a, std::string_view b) {
+  const auto* na = t.raw().get(a);
+  const auto* nb = t.raw().get(b);
+  auto from_override = [](const toml::node* n) {
+    return n->source().path && n->source().path->starts_with(override_source_prefix);
+  };
+  if (from_override(nb)) return b;
+  if (from_override(na)) return a;
+  return na->source().begin.line > nb->source().begin.line ? a : b;
+}
+
+void positive(const TableReader& t, std::string_view key, double& value, std::string_view unit) {
+  value = t.get<double>(key, value);
+  t.require(key, value > 0.0, "must be positive (" + std::string(unit) + ")");
+}
+
+void non_negative(const TableReader& t, std::string_view key, double& value, std::string_view reason) {
+  value = t.get<double>(key, value);
+  t.require(key, value >= 0.0, reason);
+}
+
+void fraction(const TableReader& t, std::string_view key, double& value, std::string_view what) {
+  value = t.get<double>(key, value);
+  t.require(key, value > 0.0 && value <= 1.0, "must lie in (0, 1] (" + std::string(what) + ")");
+}
+
+// ---- sections ----
+
+void read_test(const TableReader& top, ShearSeriesConfig& c) {
+  const TableReader t = top.table("test", kTestKeys);
+  const auto kind = t.get<std::string>("kind");
+  t.require("kind", kind == "direct_shear",
+            "must be \"direct_shear\" (the only test this runner knows), got \"" + kind + "\"");
+  c.description = t.get<std::string>("description", "");
+  c.normal_stresses = t.get<std::vector<double>>("normal_stresses", {50e3, 200e3, 400e3});
+  t.require("normal_stresses", !c.normal_stresses.empty(), "must list at least one normal stress (Pa)");
+  for (std::size_t k = 0; k < c.normal_stresses.size(); ++k)
+    t.require("normal_stresses", c.normal_stresses[k] > 0.0,
+              "element " + std::to_string(k) + " (" + num(c.normal_stresses[k]) + ") must be positive (Pa)");
+  const auto threads = t.get<std::int64_t>("threads", 0);
+  t.require("threads", threads >= 0 && threads <= 4096, "must be 0 (OpenMP default) or a thread count");
+  c.threads = static_cast<int>(threads);
+}
+
+void read_box(const TableReader& t, DirectShearSpec& s) {
+  positive(t, "length", s.length, "m, inside, along the shear direction");
+  positive(t, "width", s.width, "m, inside");
+  positive(t, "lower_height", s.lower_height, "m, the shear plane's height");
+  s.periodic_width = t.get<bool>("periodic_width", s.periodic_width);
+  non_negative(t, "wall_thickness", s.wall_thickness, "must not be negative (m; 0 = automatic)");
+}
+
+// The paper's glass G (2.96e10) is not E / (2 (1 + nu)) (2.85e10): it is kept only while E and nu are
+// the defaults too, so that a changed E never runs with a stale G.
+void read_material(const TableReader& t, Material& m) {
+  const bool elastic_given = t.has("youngs_modulus") || t.has("poisson_ratio");
+  positive(t, "youngs_modulus", m.youngs_modulus, "Pa");
+  m.poisson_ratio = t.get<double>("poisson_ratio", m.poisson_ratio);
+  t.require("poisson_ratio", m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5, "must lie in (-1, 0.5)");
+  if (elastic_given) m.shear_modulus = 0.0;
+  m.shear_modulus = t.get<double>("shear_modulus", m.shear_modulus);
+  t.require("shear_modulus", m.shear_modulus >= 0.0, "must not be negative (Pa; 0 = E / (2 (1 + nu)))");
+  positive(t, "density", m.density, "kg/m^3");
+}
+
+void read_contact(const TableReader& t, DirectShearSpec& s) {
+  non_negative(t, "sliding_friction", s.sliding_friction, "must not be negative (grain-grain mu_s)");
+  non_negative(t, "wall_friction", s.wall_friction, "must not be negative (grain-wall mu_s)");
+  non_negative(t, "rolling_friction", s.rolling_friction, "must not be negative (m, a lever arm)");
+  non_negative(t, "damping_ratio", s.damping_ratio, "must not be negative (beta)");
+}
+
+void read_sizes(const TableReader& t, DirectShearSpec& s) {
+  const toml::node* n = t.raw().get("sizes");
+  if (!n) return;  // the seed's distribution
+  if (const auto* word = n->as_string()) {
+    t.require(
+        "sizes", word->get() == "seed",
+        "expected \"seed\" or a table { diameters = [...], passing = [...], basis = \"mass\" }, got \"" +
+            word->get() + "\"");
+    s.sizes = SizeDistribution::seed_glass_beads();
+    return;
+  }
+  t.require("sizes", n->is_table(),
+            "expected \"seed\" or a table { diameters = [...], passing = [...], basis = \"mass\" }");
+  const TableReader table = t.table("sizes", kSizesKeys);
+  const auto diameters = table.get<std::vector<double>>("diameters");
+  const auto passing = table.get<std::vector<double>>("passing");
+  const auto basis = table.get<std::string>("basis", "mass");
+  if (basis != "mass" && basis != "number")
+    table.fail("basis", "must be \"mass\" (a sieve analysis) or \"number\", got \"" + basis + "\"");
+  try {
+    s.sizes =
+        SizeDistribution(diameters, passing,
+                         basis == "mass" ? SizeDistribution::Basis::Mass : SizeDistribution::Basis::Number);
+  } catch (const std::invalid_argument& e) {
+    t.fail("sizes", e.what());
+  }
+}
+
+void read_sample(const TableReader& t, DirectShearSpec& s) {
+  read_sizes(t, s);
+  positive(t, "size_scale", s.size_scale, "a factor on every diameter");
+  if (t.has("count") && t.has("height"))
+    t.fail(later(t, "count", "height"), "give count or height, not both");
+  if (t.has("count")) {
+    const auto count = t.get<std::int64_t>("count");
+    t.require("count", count >= 0, "must not be negative (0: from sample.height)");
+    s.count = static_cast<std::size_t>(count);
+  }
+  positive(t, "height", s.sample_height, "m, the target height of the bed");
+  const auto layers = t.get<std::int64_t>("layers", s.layers);
+  t.require("layers", layers >= 1 && layers <= 1000, "must lie between 1 and 1000");
+  t.require("layers", s.count == 0 || static_cast<std::size_t>(layers) <= s.count,
+            "must not exceed sample.count (" + std::to_string(s.count) + ")");
+  s.layers = static_cast<int>(layers);
+  const auto seed = t.get<std::int64_t>("seed", static_cast<std::int64_t>(s.seed));
+  t.require("seed", seed >= 0, "must not be negative");
+  s.seed = static_cast<std::uint64_t>(seed);
+  if (t.has("deposition_friction")) {
+    s.deposition_friction = t.get<double>("deposition_friction");
+    t.require("deposition_friction", s.deposition_friction >= 0.0,
+              "must not be negative (absent: contact.sliding_friction)");
+  }
+  non_negative(t, "deposition_youngs_modulus", s.deposition_youngs_modulus,
+               "must not be negative (Pa; 0 = the grain's own)");
+  positive(t, "rest_kinetic_ratio", s.rest_kinetic_ratio, "kinetic over potential energy released");
+  positive(t, "max_layer_time", s.max_layer_time, "s of simulated time per layer");
+}
+
+void read_consolidation(const TableReader& t, DirectShearSpec& s) {
+  const auto servo = t.get<std::string>("servo", s.servo == ServoKind::Paper ? "paper" : "proportional");
+  if (servo == "proportional")
+    s.servo = ServoKind::Proportional;
+  else if (servo == "paper")
+    s.servo = ServoKind::Paper;
+  else
+    t.fail("servo", "must be \"proportional\" or \"paper\" (the seed's eq. 7), got \"" + servo + "\"");
+  positive(t, "response_steps", s.servo_response_steps, "time steps");
+  s.servo_filter_steps = t.get<double>("filter_steps", s.servo_filter_steps);
+  t.require("filter_steps", s.servo_filter_steps >= 1.0, "must be at least 1 (time steps; 1 = no smoothing)");
+  s.stress_tolerance = t.get<double>("tolerance", s.stress_tolerance);
+  t.require("tolerance", s.stress_tolerance > 0.0 && s.stress_tolerance < 1.0,
+            "must lie in (0, 1) (relative deviation of the mean stress)");
+}
+
+void read_shear(const TableReader& t, DirectShearSpec& s) {
+  positive(t, "displacement", s.shear_displacement, "m");
+  if (t.has("inertial_number") && t.has("velocity"))
+    t.fail(later(t, "inertial_number", "velocity"), "give inertial_number or velocity, not both");
+  s.inertial_number = t.get<double>("inertial_number", s.inertial_number);
+  t.require("inertial_number", s.inertial_number > 0.0 && s.inertial_number < 1.0,
+            "must lie in (0, 1) (quasi-static shearing: 1e-3 or less)");
+  if (t.has("velocity")) {
+    s.shear_velocity = t.get<double>("velocity");
+    t.require("velocity", s.shear_velocity > 0.0, "must be positive (m/s, of the lower half)");
+  }
+  positive(t, "record_interval", s.record_interval, "m of shear displacement");
+  fraction(t, "time_step_fraction", s.time_step_fraction, "of the Rayleigh step");
+  fraction(t, "deposition_time_step_fraction", s.deposition_time_step_fraction, "of the Rayleigh step");
+}
+
+// Checks across sections, once every value is read.
+void check_consistency(const TableReader& box, const TableReader& sample, const TableReader& shear,
+                       const DirectShearSpec& s) {
+  if (s.wall_thickness > 0.0)
+    box.require("wall_thickness", s.wall_thickness > s.shear_displacement,
+                "must exceed shear.displacement (" + num(s.shear_displacement) +
+                    " m): the lips must cover the gap that opens at the shear plane (0 = automatic, the "
+                    "displacement plus 2 mm)");
+  const std::string_view rec_key =
+      shear.has("record_interval") || !shear.has("displacement") ? "record_interval" : "displacement";
+  shear.require(rec_key, s.record_interval < s.shear_displacement,
+                rec_key == "record_interval"
+                    ? "must be less than shear.displacement (" + num(s.shear_displacement) + " m)"
+                    : "must exceed shear.record_interval (" + num(s.record_interval) + " m)");
+  const double d_max = s.size_scale * s.sizes.max_diameter();
+  const std::string grain_size =
+      "the largest grain (" + num(d_max) + " m after sample.size_scale) must fit inside it";
+  for (std::string_view key : {"length", "width", "lower_height"}) {
+    const double v = key == "length" ? s.length : key == "width" ? s.width : s.lower_height;
+    box.require(key, v > d_max, grain_size);
+  }
+  if (s.count == 0)
+    sample.require("height", s.sample_height > s.lower_height,
+                   "must exceed box.lower_height (" + num(s.lower_height) +
+                       " m): the sample must reach above the shear plane");
+  if (s.deposition_youngs_modulus > 0.0)
+    sample.require("deposition_youngs_modulus", s.deposition_youngs_modulus <= s.grain.youngs_modulus,
+                   "must not exceed grain.youngs_modulus (" + num(s.grain.youngs_modulus) +
+                       " Pa): the pour is softer, then stiffened");
+}
+
+ShearSeriesConfig build(toml::table root, const std::string& file,
+                        const std::vector<std::string>& overrides) {
+  ShearSeriesConfig c;
+  c.file = file;
+  c.name = std::filesystem::path(file).stem().string();
+  if (c.name.empty()) c.name = "direct_shear";
+  c.overrides = overrides;
+  c.resolved = std::move(root);
+  const TableReader top(c.resolved, "", file, kRootKeys);
+  read_test(top, c);
+  DirectShearSpec& s = c.spec;
+  const TableReader box = section(top, "box", kBoxKeys);
+  read_box(box, s);
+  read_material(section(top, "grain", kMaterialKeys), s.grain);
+  read_material(section(top, "wall", kMaterialKeys), s.wall);
+  read_contact(section(top, "contact", kContactKeys), s);
+  const TableReader sample = section(top, "sample", kSampleKeys);
+  read_sample(sample, s);
+  read_consolidation(section(top, "consolidation", kConsolidationKeys), s);
+  const TableReader shear = section(top, "shear", kShearKeys);
+  read_shear(shear, s);
+  const TableReader output = section(top, "output", kOutputKeys);
+  c.output_directory = output.get<std::string>("directory", "runs/" + c.name);
+  output.require("directory", !c.output_directory.empty(), "must not be empty");
+  check_consistency(box, sample, shear, s);
+  return c;
+}
+
+}  // namespace
+
+std::span<const OverrideSection> shear_config_schema() { return kSchema; }
+
+ShearSeriesConfig parse_shear_config(std::string_view text, const std::string& file,
+                                     const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(text, std::string_view(file));
+  } catch (const toml::parse_error& e) {
+    throw ConfigError(file + ":" + std::to_string(e.source().begin.line) +
+                      ": TOML syntax error: " + one_line(e.description()));
+  }
+  apply_overrides(root, overrides, kSchema);
+  return build(std::move(root), file, overrides);
+}
+
+ShearSeriesConfig load_shear_config(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open the configuration file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_shear_config(text.str(), path, overrides);
+}
+
+}  // namespace sigran

@@ -1,0 +1,42 @@
+// The TOML configuration of a direct shear test series (schema: examples/README.md, "Direct shear
+// configurations"): the DirectShearSpec, the normal stresses, threads and the run directory. Every
+// refusal is a ConfigError with one line "FILE:LINE: key 'a.b': reason", as for scenario files.
+#pragma once
+
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <toml++/toml.h>
+
+#include "sigran/io/scenario.hpp"
+#include "sigran/io/toml_reader.hpp"
+#include "sigran/shear/direct_shear.hpp"
+
+namespace sigran {
+
+struct ShearSeriesConfig {
+  std::string file, name;              // as given (for messages); stem of the file name
+  std::vector<std::string> overrides;  // "key.path=value", as given
+  // The file after the overrides: what the run directory records. Only the keys given (in the file or
+  // by --set); absent keys take DirectShearSpec's defaults, so rereading it with the same build
+  // reproduces the spec.
+  toml::table resolved;
+  DirectShearSpec spec;
+  std::vector<double> normal_stresses;  // Pa, in the order given
+  std::string output_directory;         // "runs/<stem>" unless given
+  int threads = 0;                      // 0: OpenMP's default
+  std::string description;              // free text: the scalings used, written into the results
+};
+
+// Parses, applies the overrides (the same "key.path=value" syntax as scenario files, checked against
+// this schema), validates. `file` is used only for messages and the default run directory.
+ShearSeriesConfig parse_shear_config(std::string_view text, const std::string& file,
+                                     const std::vector<std::string>& overrides = {});
+ShearSeriesConfig load_shear_config(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// The sections and keys of the schema, as apply_overrides takes them.
+std::span<const OverrideSection> shear_config_schema();
+
+}  // namespace sigran
