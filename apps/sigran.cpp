@@ -7,6 +7,8 @@
 
 #include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <iostream>
 #include <memory>
 #include <sstream>
 #include <string>
@@ -15,6 +17,8 @@
 #include "sigran/io/progress.hpp"
 #include "sigran/io/run_output.hpp"
 #include "sigran/io/scenario.hpp"
+#include "sigran/shear/series.hpp"
+#include "sigran/shear/shear_config.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -99,6 +103,64 @@ int run(const std::string& file, std::vector<std::string> overrides, const std::
   return 0;
 }
 
+// `sigran shear FILE`: a direct shear series (src/sigran/shear/series.hpp) into a run directory.
+int shear(const std::string& file, std::vector<std::string> overrides, const std::string& out_dir, bool force,
+          int threads, bool quiet, bool dry_run, const std::string& program) {
+  if (!out_dir.empty()) overrides.push_back("output.directory=" + toml_string(out_dir));
+  if (threads >= 0) overrides.push_back("test.threads=" + std::to_string(threads));
+  sigran::ShearSeriesConfig cfg;
+  try {
+    cfg = sigran::load_shear_config(file, overrides);
+  } catch (const sigran::ConfigError& e) {
+    error_line(e.what());
+    return 2;
+  }
+#ifdef _OPENMP
+  if (cfg.threads > 0) omp_set_num_threads(cfg.threads);
+#endif
+  sigran::SeriesRequest req;
+  req.spec = cfg.spec;
+  req.normal_stresses = cfg.normal_stresses;
+  req.directory = cfg.output_directory;
+  req.description = cfg.description;
+  std::ostringstream resolved;
+  resolved << cfg.resolved << '\n';
+  req.resolved_config = resolved.str();
+  req.force = force;
+  req.quiet = quiet;
+  // The plotting script ships beside the program's source tree: <repo>/scripts, the binary in <repo>/build/*.
+  const std::filesystem::path exe = std::filesystem::absolute(program);
+  for (std::filesystem::path dir = exe.parent_path(); !dir.empty() && dir != dir.parent_path(); dir = dir.parent_path())
+    if (std::filesystem::exists(dir / "scripts" / "plot_direct_shear.py")) {
+      req.plot_script = (dir / "scripts" / "plot_direct_shear.py").string();
+      break;
+    }
+  const int n_threads = threads_in_use();
+  try {
+    const sigran::SeriesEstimate est =
+        sigran::estimate_series(req.spec, req.normal_stresses, assumed_particle_steps_per_thread * n_threads);
+    std::string stresses;
+    for (double s : req.normal_stresses) stresses += (stresses.empty() ? "" : ", ") + fmt::format("{:g}", s / 1e3);
+    fmt::print(stderr,
+               "sigran: {}: direct shear series at {} kPa; {} particles, dt = {:.3g} s, {} shearing steps in all; "
+               "estimated {} on {} thread{} -> {}\n",
+               cfg.name, stresses, est.particles, est.time_step, est.shear_steps, sigran::format_duration(est.seconds),
+               n_threads, n_threads == 1 ? "" : "s", req.directory.string());
+    if (!cfg.description.empty()) fmt::print(stderr, "sigran: {}\n", cfg.description);
+    if (dry_run) return 0;
+    const sigran::SeriesOutcome out = sigran::run_series(req, std::cout);
+    (void)out;
+  } catch (const std::invalid_argument& e) {
+    error_line(e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fputc('\n', stderr);
+    error_line(e.what());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -117,6 +179,17 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--threads", threads, "OpenMP threads (0: OpenMP's default)")->check(CLI::Range(0, 4096));
   run_cmd->add_flag("--quiet,-q", quiet, "no progress or summary lines on stderr");
 
+  CLI::App* shear_cmd = app.add_subcommand("shear", "run a direct shear test series into a run directory");
+  bool dry_run = false;
+  shear_cmd->add_option("FILE", file, "direct shear configuration (TOML; see examples/README.md)")->required();
+  shear_cmd->add_option("--set", sets, "override a key: key.path=value, value in TOML (repeatable)")
+      ->allow_extra_args(false);
+  shear_cmd->add_option("--out", out_dir, "run directory (default: output.directory, else runs/<file name>)");
+  shear_cmd->add_flag("--force", force, "write into a run directory that already holds files");
+  shear_cmd->add_option("--threads", threads, "OpenMP threads (0: OpenMP's default)")->check(CLI::Range(0, 4096));
+  shear_cmd->add_flag("--quiet,-q", quiet, "no progress lines on stderr");
+  shear_cmd->add_flag("--dry-run", dry_run, "check the configuration, print the size and the estimate, run nothing");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -128,5 +201,6 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (*run_cmd) return run(file, sets, out_dir, force, threads, quiet);
+  if (*shear_cmd) return shear(file, sets, out_dir, force, threads, quiet, dry_run, argv[0]);
   return 2;
 }

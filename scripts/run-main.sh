@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # The main job of the README: installs missing Debian packages (as root), builds the release preset and
-# runs the default study into a new run directory under runs/ (never over an earlier one).
-# Until the direct shear test lands, the default study is the deposition example.
+# runs the quick default direct shear series (50, 200, 400 kPa; examples/direct_shear_quick.toml, about
+# 15 minutes on 2 cores) into a new run directory under runs/ (never over an earlier one).
+# Extra arguments go to `sigran shear` (e.g. --threads 1, --set shear.displacement=4e-3).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 cmake --preset release >/dev/null
 cmake --build --preset release -j "$(nproc)" --target sigran_cli
-out="runs/deposition-$(date +%Y%m%d-%H%M%S)"
-build/release/sigran run examples/deposition.toml --out "$out" "$@"
-echo "results in $out (series.csv, final_particles.csv, summary.json)"
+out="runs/direct_shear_quick-$(date +%Y%m%d-%H%M%S)"
+build/release/sigran shear examples/direct_shear_quick.toml --out "$out" "$@"
+echo "results in $out: table3.md, summary.json, figure2_stress_ratio_dilation.png, figure3_failure_envelope.png"

@@ -59,3 +59,14 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
 else()
   message(STATUS "No ${SIGRAN_PLOT_PYTHON}: the summary.json and plotting tests are not added")
 endif()
+
+# Direct shear series: the configuration is checked and sized without running (--dry-run); a bad
+# override is refused with the one-line error and exit status 2.
+add_test(NAME cli.shear_dry_run
+         COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--dry-run"
+                 -DEXPECT=0 "-DSTDERR_REGEX=direct shear series at 50, 200, 400 kPa; [0-9]+ particles" ${SIGRAN_CLI_SCRIPT})
+add_test(NAME cli.shear_bad_override_exits_2
+         COMMAND ${SIGRAN_CLI_CHECK}
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--set;box.length=-1;--dry-run"
+                 -DEXPECT=2 "-DSTDERR_REGEX=^sigran: error: --set box.length=-1: key 'box.length': [^\n]*\n$"
+                 ${SIGRAN_CLI_SCRIPT})

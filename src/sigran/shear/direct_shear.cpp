@@ -197,9 +197,14 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
     RestCriterion rest;
     rest.kinetic_ratio = s.rest_kinetic_ratio;
     rest.min_time = sim.time();
-    rest.max_time = sim.time() + 0.2 * s.max_layer_time;
+    const double settle_time = std::min(0.2 * s.max_layer_time, static_cast<double>(s.max_settle_steps) * sim.time_step);
+    rest.max_time = sim.time() + settle_time;
     rest.check_interval = 1000;
-    settle(sim, rest);
+    const double t_settle = sim.time();
+    const SettleResult r = settle(sim, rest, [&](const SettleResult& now) {
+      report(progress, "settling", std::min(1.0, (now.time - t_settle) / settle_time), sim);
+    });
+    rep.at_rest = rep.at_rest && r.at_rest;
   }
   if (sim.lost_particles() > 0) throw std::runtime_error("sample preparation: particles left the box");
 
@@ -320,7 +325,8 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
     error_sum += stress_error;
     ++error_count;
     if (d > 0.02 * s.shear_displacement) out.max_stress_error = std::max(out.max_stress_error, stress_error);
-    if (d >= next_record - 1e-15 || d >= s.shear_displacement) {
+    const bool last_step = s.max_shear_steps > 0 && error_count - 1 >= s.max_shear_steps;
+    if (d >= next_record - 1e-15 || d >= s.shear_displacement || last_step) {
       ShearRow row;
       row.time = sim.time() - t_shear;
       row.shear_displacement = d;
@@ -359,8 +365,10 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
       if (out.lost > 0)
         throw std::runtime_error("direct shear: " + std::to_string(out.lost) + " particle(s) left the box at " +
                                  std::to_string(d * 1e3) + " mm of shear displacement");
-      report(progress, "shearing", d / s.shear_displacement, sim);
-      if (d >= s.shear_displacement) break;
+      const std::uint64_t shear_steps = static_cast<std::uint64_t>(error_count) - 1;
+      const bool step_limit = s.max_shear_steps > 0 && shear_steps >= s.max_shear_steps;
+      report(progress, "shearing", step_limit ? 1.0 : d / s.shear_displacement, sim);
+      if (d >= s.shear_displacement || step_limit) break;
     }
     sim.step();
   }

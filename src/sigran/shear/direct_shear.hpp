@@ -55,6 +55,11 @@ struct DirectShearSpec {
   double inertial_number = 1e-3;      // the shear velocity follows from it unless shear_velocity > 0
   double shear_velocity = 0.0;        // m/s
   double record_interval = 2e-5;      // m of shear displacement between rows
+  // Stop shearing after this many steps (0: at shear_displacement): a smoke test of a large sample.
+  std::uint64_t max_shear_steps = 0;
+  // Cap on the settling after the stiffness ramp, in steps: at real glass stiffness a bed takes tens of
+  // thousands of steps to stop ringing (shared/notes), and the consolidation follows anyway.
+  std::uint64_t max_settle_steps = 10000;
   // Time step of consolidation and shearing, as a fraction of the Rayleigh step. With the paper's damping
   // (beta = 1) the explicit tangential damping of a dense sheared packing is unstable at 0.2 and
   // marginal at 0.1 (the damping books turn negative: measured on a 1000-grain slice at 100 kPa), so

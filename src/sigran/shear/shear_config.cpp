@@ -38,7 +38,8 @@ constexpr std::string_view kSizesKeys[] = {"diameters", "passing", "basis"};
 constexpr std::string_view kConsolidationKeys[] = {"servo", "response_steps", "filter_steps", "tolerance"};
 constexpr std::string_view kShearKeys[] = {"displacement",       "inertial_number",
                                            "velocity",           "record_interval",
-                                           "time_step_fraction", "deposition_time_step_fraction"};
+                                           "time_step_fraction", "deposition_time_step_fraction",
+                                           "max_steps"};
 constexpr std::string_view kOutputKeys[] = {"directory"};
 
 constexpr OverrideSection kSchema[] = {
@@ -234,6 +235,9 @@ void read_shear(const TableReader& t, DirectShearSpec& s) {
   positive(t, "record_interval", s.record_interval, "m of shear displacement");
   fraction(t, "time_step_fraction", s.time_step_fraction, "of the Rayleigh step");
   fraction(t, "deposition_time_step_fraction", s.deposition_time_step_fraction, "of the Rayleigh step");
+  const std::int64_t max_steps = t.get<std::int64_t>("max_steps", 0);
+  t.require("max_steps", max_steps >= 0, "must be 0 (no limit) or a positive number of shearing steps");
+  s.max_shear_steps = static_cast<std::uint64_t>(max_steps);
 }
 
 // Checks across sections, once every value is read.

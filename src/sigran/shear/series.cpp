@@ -1,0 +1,243 @@
+// Direct shear series runner (see series.hpp): preparation, tests, reduction, files, figures.
+#include "sigran/shear/series.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+
+#include "sigran/io/progress.hpp"
+
+namespace sigran {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+void write_file(const fs::path& path, const std::string& content) {
+  const fs::path part = path.string() + ".part";
+  {
+    std::ofstream out(part, std::ios::binary);
+    out << content;
+    if (!out) throw std::runtime_error("cannot write " + part.string());
+  }
+  fs::rename(part, path);
+}
+
+std::string kpa_label(double stress) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%gkPa", stress / 1e3);
+  return buf;
+}
+
+// One progress line per stage on stderr: redrawn in place on a terminal, every 10 % otherwise.
+class StageLine {
+ public:
+  explicit StageLine(bool quiet) : quiet_(quiet), terminal_(isatty(fileno(stderr)) != 0) {}
+  void set_prefix(std::string prefix) { prefix_ = std::move(prefix); }
+  void operator()(const std::string& stage, double fraction, const Simulation& sim) {
+    if (quiet_) return;
+    const auto now = Clock::now();
+    if (stage != stage_) {
+      if (!stage_.empty() && terminal_) std::fputc('\n', stderr);
+      stage_ = stage;
+      stage_start_ = now;
+      steps_at_start_ = sim.step_count();
+      next_tenth_ = 1;
+    }
+    const double elapsed = std::chrono::duration<double>(now - stage_start_).count();
+    if (terminal_ && std::chrono::duration<double>(now - last_).count() < 0.5 && fraction < 1.0) return;
+    if (!terminal_ && fraction < 0.1 * next_tenth_ && fraction < 1.0) return;
+    while (0.1 * next_tenth_ <= fraction) ++next_tenth_;
+    last_ = now;
+    const double rate = elapsed > 0 ? static_cast<double>(sim.step_count() - steps_at_start_) *
+                                          static_cast<double>(sim.particles.size()) / elapsed
+                                    : 0.0;
+    const std::string left = fraction > 0.01 ? format_duration(elapsed * (1.0 - fraction) / fraction) : "?";
+    std::fprintf(stderr, "%s%s %s %5.1f%%  %.3g particle-steps/s  left %s   ", terminal_ ? "\r" : "",
+                 prefix_.c_str(), stage.c_str(), 100.0 * fraction, rate, left.c_str());
+    if (!terminal_) std::fputc('\n', stderr);
+    std::fflush(stderr);
+  }
+  void end() {
+    if (!quiet_ && !stage_.empty() && terminal_) std::fputc('\n', stderr);
+    stage_.clear();
+  }
+
+ private:
+  bool quiet_, terminal_;
+  std::string prefix_, stage_;
+  Clock::time_point stage_start_{}, last_{};
+  std::uint64_t steps_at_start_ = 0;
+  int next_tenth_ = 1;
+};
+
+std::string sample_json(const SampleReport& s, const DirectShearPlan& p) {
+  std::ostringstream os;
+  os.precision(8);
+  os << "{\n  \"particles\": " << s.count << ",\n  \"height_m\": " << s.height << ",\n  \"solid_fraction\": "
+     << s.solid_fraction << ",\n  \"coordination_rattler_free\": " << s.coordination << ",\n  \"d50_m\": " << p.d50
+     << ",\n  \"d_min_m\": " << p.d_min << ",\n  \"d_max_m\": " << p.d_max << ",\n  \"simulated_time_s\": " << s.time
+     << ",\n  \"steps\": " << s.steps << ",\n  \"at_rest\": " << (s.at_rest ? "true" : "false") << "\n}\n";
+  return os.str();
+}
+
+// Requested against measured passing fractions at the table's diameters (on the table's basis).
+std::string sizes_csv(const DirectShearSpec& spec, const Particles& p) {
+  std::vector<double> d;
+  d.reserve(p.size());
+  for (double r : p.radius) d.push_back(2.0 * r);
+  std::ostringstream os;
+  os.precision(6);
+  os << "diameter_m,requested_passing,measured_passing,basis\n";
+  const auto basis = spec.sizes.basis();
+  for (std::size_t k = 0; k < spec.sizes.diameters().size(); ++k) {
+    const double dk = spec.size_scale * spec.sizes.diameters()[k];
+    os << dk << ',' << spec.sizes.passing()[k] << ',' << passing_fraction(d, dk, basis) << ','
+       << (basis == SizeDistribution::Basis::Mass ? "mass" : "number") << '\n';
+  }
+  return os.str();
+}
+
+std::string test_json(const ShearReport& r, const ShearResult& a) {
+  std::ostringstream os;
+  os.precision(8);
+  os << "{\n  \"normal_stress_pa\": " << r.normal_stress << ",\n  \"shear_velocity_m_s\": " << r.velocity
+     << ",\n  \"inertial_number\": " << r.inertial_number << ",\n  \"consolidation\": {\"stress_pa\": "
+     << r.consolidation.stress << ", \"deviation\": " << r.consolidation.deviation << ", \"platen_height_m\": "
+     << r.consolidation.platen_height << ", \"time_s\": " << r.consolidation.time
+     << "},\n  \"stress_error_mean\": " << r.mean_stress_error << ",\n  \"stress_error_max\": " << r.max_stress_error
+     << ",\n  \"lost_particles\": " << r.lost << ",\n  \"peak_stress_ratio\": " << a.peak_stress_ratio
+     << ",\n  \"phi_max_deg\": " << a.phi_max_deg << ",\n  \"psi_max_deg\": " << a.psi_max_deg
+     << ",\n  \"phi_cv_deg\": " << a.phi_cv_deg << ",\n  \"states\": {";
+  for (std::size_t k = 0; k < a.states.size(); ++k)
+    os << (k ? ", " : "") << '"' << a.states[k].name << "\": " << a.states[k].shear_displacement_m;
+  const EnergyReport& e = r.rows.back().energy;
+  os << "},\n  \"energy_J\": {\"boundary_work\": " << e.books.boundary_work << ", \"gravity_work\": "
+     << e.books.gravity_work << ", \"sliding\": " << e.books.sliding << ", \"rolling\": " << e.books.rolling
+     << ", \"damping\": " << e.books.damping << ", \"kinetic_change\": " << e.now.kinetic() - e.initial.kinetic()
+     << ", \"elastic_change\": " << e.now.elastic() - e.initial.elastic() << ", \"closure_error\": "
+     << e.closure_error() << ", \"relative_closure_error\": " << e.relative_closure_error() << "}\n}\n";
+  return os.str();
+}
+
+}  // namespace
+
+SeriesEstimate estimate_series(const DirectShearSpec& spec, const std::vector<double>& stresses, double rate) {
+  const DirectShearPlan p = plan(spec);
+  SeriesEstimate e;
+  e.particles = p.count;
+  e.time_step = p.time_step;
+  const double n = static_cast<double>(p.count);
+  // Preparation: about 0.2 s of pour per layer at the deposition step (about 4x the shearing step
+  // here, more when poured soft), with the mean layer count of particles, and the stiffening stages.
+  DirectShearSpec dep = spec;
+  dep.time_step_fraction = spec.deposition_time_step_fraction;
+  if (spec.deposition_youngs_modulus > 0.0) {
+    dep.grain.youngs_modulus = spec.deposition_youngs_modulus;
+    dep.grain.shear_modulus = 0.0;
+  }
+  const double dt_dep = plan(dep).time_step;
+  double particle_steps = 0.2 / dt_dep * 0.5 * n * spec.layers;
+  if (spec.deposition_youngs_modulus > 0.0)
+    particle_steps += 600.0 * std::ceil(std::log(spec.grain.youngs_modulus / spec.deposition_youngs_modulus) /
+                                        std::log(1.3)) * n;
+  for (double s : stresses) {
+    auto steps = static_cast<std::uint64_t>(spec.shear_displacement / shear_velocity(spec, s) / p.time_step);
+    if (spec.max_shear_steps > 0) steps = std::min(steps, spec.max_shear_steps);
+    e.shear_steps += steps;
+    particle_steps += (static_cast<double>(steps) + 0.04 / p.time_step) * n;  // + consolidation
+  }
+  e.seconds = particle_steps / rate;
+  return e;
+}
+
+SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
+  if (req.normal_stresses.empty()) throw std::invalid_argument("no normal stresses to test");
+  if (fs::exists(req.directory) && !fs::is_empty(req.directory) && !req.force)
+    throw std::invalid_argument("run directory " + req.directory.string() +
+                                " exists and is not empty; choose another with --out, or --force");
+  fs::create_directories(req.directory);
+  const auto t0 = Clock::now();
+  SeriesOutcome out;
+  const DirectShearSpec& spec = req.spec;
+  const DirectShearPlan p = plan(spec);
+  write_file(req.directory / "config.toml", req.resolved_config);
+
+  StageLine line(req.quiet);
+  line.set_prefix("sample: ");
+  Simulation sample = prepare_sample(spec, out.sample, std::ref(line));
+  line.end();
+  log << "sample: " << out.sample.count << " particles, height " << out.sample.height * 1e3 << " mm, solid fraction "
+      << out.sample.solid_fraction << ", coordination " << out.sample.coordination
+      << (out.sample.at_rest ? "" : " (a layer did not meet the rest criterion in time)") << std::endl;
+  write_file(req.directory / "sample.json", sample_json(out.sample, p));
+  write_file(req.directory / "sample_sizes.csv", sizes_csv(spec, sample.particles));
+
+  std::vector<std::string> curve_files;
+  for (std::size_t k = 0; k < req.normal_stresses.size(); ++k) {
+    const double stress = req.normal_stresses[k];
+    const std::string label = kpa_label(stress);
+    line.set_prefix("test " + std::to_string(k + 1) + "/" + std::to_string(req.normal_stresses.size()) + " " +
+                    label + ": ");
+    ShearReport r = run_direct_shear(sample, spec, stress, std::ref(line));
+    line.end();
+    ShearCurve curve;
+    curve.normal_stress_pa = stress;
+    for (const ShearRow& row : r.rows) {
+      curve.shear_displacement_m.push_back(row.shear_displacement);
+      curve.stress_ratio.push_back(row.stress_ratio);
+      curve.vertical_displacement_m.push_back(row.vertical_displacement);
+    }
+    const ShearResult a = analyse_shear(curve);
+    const fs::path dir = req.directory / ("test_" + label);
+    fs::create_directories(dir);
+    write_file(dir / "shear.csv", shear_rows_csv(r.rows));
+    write_file(dir / "result.json", test_json(r, a));
+    curve_files.push_back("test_" + label + "/shear.csv");
+    char msg[256];
+    std::snprintf(msg, sizeof msg,
+                  "%s: v = %.4g m/s (I = %.2g), tau_max/sigma_n = %.3f, phi'_max = %.2f deg, psi_max = %.2f deg, "
+                  "phi'_cv = %.2f deg, stress error mean %.2f %% max %.2f %%, energy closure %.2f %%\n",
+                  label.c_str(), r.velocity, r.inertial_number, a.peak_stress_ratio, a.phi_max_deg, a.psi_max_deg,
+                  a.phi_cv_deg, 100 * r.mean_stress_error, 100 * r.max_stress_error,
+                  100 * r.rows.back().energy.relative_closure_error());
+    log << msg << std::flush;
+    if (r.inertial_number > 1e-3 * (1 + 1e-9))
+      log << "warning: " << label << " sheared at I = " << r.inertial_number
+          << " > 1e-3: not quasi-static; results depend on the shear rate\n";
+    out.tests.push_back(std::move(r));
+    out.results.push_back(a);
+  }
+  out.envelopes = fit_series_envelopes(out.results);
+  const std::optional<Envelope> origin = out.envelopes.through_origin;
+  out.table_markdown = table3_markdown(out.results, out.envelopes.with_cohesion, origin);
+  std::string md = "# Direct shear series\n\n";
+  if (!req.description.empty()) md += req.description + "\n\n";
+  md += out.table_markdown;
+  write_file(req.directory / "table3.md", md);
+  write_file(req.directory / "table3.csv", table3_csv(out.results));
+  write_file(req.directory / "envelopes.csv", envelopes_csv(out.envelopes.with_cohesion, origin));
+  write_file(req.directory / "summary.json", table3_json(out.results, out.envelopes.with_cohesion, origin, curve_files));
+  log << '\n' << out.table_markdown << '\n';
+
+  if (!req.plot_script.empty()) {
+    const std::string cmd = "/usr/bin/python3 '" + req.plot_script + "' '" + req.directory.string() + "'";
+    out.figures = std::system(cmd.c_str()) == 0;
+    log << (out.figures ? "figures: figure2_stress_ratio_dilation.png, figure3_failure_envelope.png\n"
+                        : "figures not made (needs Debian's python3-matplotlib); the CSV files hold the data\n");
+  }
+  out.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  log << "series done in " << format_duration(out.wall_seconds) << "; results in " << req.directory.string() << '\n';
+  return out;
+}
+
+}  // namespace sigran

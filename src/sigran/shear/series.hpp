@@ -1,0 +1,51 @@
+// A direct shear test series: one prepared sample, one freshly consolidated copy of it per normal stress,
+// each sheared and reduced, then the failure envelope and the summary in the form of the paper's Table 3.
+// Everything lands in one run directory; each file is written as NAME.part and renamed when complete.
+#pragma once
+
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "sigran/analysis/direct_shear_analysis.hpp"
+#include "sigran/shear/direct_shear.hpp"
+
+namespace sigran {
+
+struct SeriesRequest {
+  DirectShearSpec spec;
+  std::vector<double> normal_stresses;  // Pa
+  std::filesystem::path directory;      // must not exist or be empty, unless force
+  std::string description;              // the scalings used, copied into the results
+  std::string resolved_config;          // written as config.toml
+  bool force = false;
+  bool quiet = false;                   // no progress line
+  std::string plot_script;              // path of scripts/plot_direct_shear.py; "" = no figures
+};
+
+struct SeriesOutcome {
+  SampleReport sample;
+  std::vector<ShearReport> tests;
+  std::vector<ShearResult> results;
+  SeriesEnvelopes envelopes;
+  double wall_seconds = 0.0;
+  std::string table_markdown;
+  bool figures = false;  // the plotting script ran and wrote its PNGs
+};
+
+// Rough wall-clock estimate (s) of a series at `particle_steps_per_second`, and the step counts behind it.
+struct SeriesEstimate {
+  std::size_t particles = 0;
+  double time_step = 0.0;
+  std::uint64_t shear_steps = 0;  // all tests
+  double seconds = 0.0;
+};
+SeriesEstimate estimate_series(const DirectShearSpec& spec, const std::vector<double>& normal_stresses,
+                               double particle_steps_per_second);
+
+// Runs the series, printing the plan, the stages and the table to `log`. Throws std::runtime_error
+// (run-time failure) or std::invalid_argument (unusable request, e.g. the directory exists).
+SeriesOutcome run_series(const SeriesRequest& request, std::ostream& log);
+
+}  // namespace sigran
