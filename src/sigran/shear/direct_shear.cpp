@@ -2,8 +2,6 @@
 #include "sigran/shear/direct_shear.hpp"
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -204,7 +202,7 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
     const SettleResult r = settle(sim, rest, [&](const SettleResult& now) {
       report(progress, "settling", std::min(1.0, (now.time - t_settle) / settle_time), sim);
     });
-    rep.at_rest = rep.at_rest && r.at_rest;
+    rep.relaxed = r.at_rest;
   }
   if (sim.lost_particles() > 0) throw std::runtime_error("sample preparation: particles left the box");
 
@@ -280,9 +278,6 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
     out.consolidation.stress = mean;
     out.consolidation.deviation = mean / normal_stress - 1.0;
     report(progress, "consolidation", std::min(1.0, (sim.time() - t_start) / max_time), sim);
-    if (std::getenv("SIGRAN_DEBUG_SERVO"))
-      std::fprintf(stderr, "servo t %.4f mean %.4g kPa platen z %.5f v %.3g\n", sim.time() - t_start, mean / 1e3,
-                   sim.walls[platen_index].center.z, sim.walls[platen_index].velocity.z);
     if (std::fabs(out.consolidation.deviation) < s.stress_tolerance) {
       if (!restored) {
         set_contacts(sim, s, s.sliding_friction);

@@ -91,6 +91,7 @@ struct SampleReport {
   double time = 0.0;            // s of simulated time
   std::uint64_t steps = 0;
   bool at_rest = true;          // every layer met the rest criterion
+  bool relaxed = true;          // the bed met it again after the stiffness ramp (within max_settle_steps)
 };
 
 // Progress reports: a stage name and the fraction of it done.

@@ -86,7 +86,8 @@ std::string sample_json(const SampleReport& s, const DirectShearPlan& p) {
   os << "{\n  \"particles\": " << s.count << ",\n  \"height_m\": " << s.height << ",\n  \"solid_fraction\": "
      << s.solid_fraction << ",\n  \"coordination_rattler_free\": " << s.coordination << ",\n  \"d50_m\": " << p.d50
      << ",\n  \"d_min_m\": " << p.d_min << ",\n  \"d_max_m\": " << p.d_max << ",\n  \"simulated_time_s\": " << s.time
-     << ",\n  \"steps\": " << s.steps << ",\n  \"at_rest\": " << (s.at_rest ? "true" : "false") << "\n}\n";
+     << ",\n  \"steps\": " << s.steps << ",\n  \"at_rest\": " << (s.at_rest ? "true" : "false")
+     << ",\n  \"relaxed_after_stiffening\": " << (s.relaxed ? "true" : "false") << "\n}\n";
   return os.str();
 }
 
