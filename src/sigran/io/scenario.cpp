@@ -431,12 +431,6 @@ Scenario build(toml::table root, const std::string& file, const std::vector<std:
   return sc;
 }
 
-std::string one_line(std::string_view s) {
-  std::string out(s);
-  std::replace(out.begin(), out.end(), '\n', ' ');
-  return out;
-}
-
 std::string trim(std::string_view s) {
   const auto b = s.find_first_not_of(" \t");
   if (b == std::string_view::npos) return {};
@@ -565,23 +559,13 @@ void apply_overrides(toml::table& root, const std::vector<std::string>& override
 }
 
 Scenario parse_scenario(std::string_view text, const std::string& file, const std::vector<std::string>& overrides) {
-  toml::table root;
-  try {
-    root = toml::parse(text, std::string_view(file));
-  } catch (const toml::parse_error& e) {
-    throw ConfigError(file + ":" + std::to_string(e.source().begin.line) + ": TOML syntax error: " +
-                      one_line(e.description()));
-  }
+  toml::table root = parse_toml(text, file);
   apply_overrides(root, overrides);
   return build(std::move(root), file, overrides);
 }
 
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open the scenario file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_scenario(text.str(), path, overrides);
+  return parse_scenario(read_text_file(path, "scenario"), path, overrides);
 }
 
 std::string format_scenario(const toml::table& root) {

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 namespace sigran {
 
@@ -191,6 +193,24 @@ std::vector<TableReader> TableReader::tables(std::string_view key, std::span<con
     out.emplace_back(*e.as_table(), path, file_, allowed);
   }
   return out;
+}
+
+toml::table parse_toml(std::string_view text, const std::string& file) {
+  try {
+    return toml::parse(text, std::string_view(file));
+  } catch (const toml::parse_error& e) {
+    std::string reason(e.description());
+    std::replace(reason.begin(), reason.end(), '\n', ' ');
+    throw ConfigError(file + ":" + std::to_string(e.source().begin.line) + ": TOML syntax error: " + reason);
+  }
+}
+
+std::string read_text_file(const std::string& path, std::string_view what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open the " + std::string(what) + " file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 }  // namespace sigran

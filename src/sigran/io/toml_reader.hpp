@@ -27,6 +27,11 @@ class ConfigError : public std::runtime_error {
 // Values set by an override carry this source path prefix, so that errors point at the command line.
 inline constexpr std::string_view override_source_prefix = "--set ";
 
+// Parses TOML text; a syntax error becomes "FILE:LINE: TOML syntax error: reason" (one line).
+toml::table parse_toml(std::string_view text, const std::string& file);
+// The whole file; "PATH: cannot open the <what> file" when it cannot be read.
+std::string read_text_file(const std::string& path, std::string_view what);
+
 // "FILE:LINE" of a node, or the override ("--set k=v") that supplied it.
 std::string location(const toml::node& node, const std::string& file);
 

@@ -61,12 +61,6 @@ std::string num(double x) {
   return s.str();
 }
 
-std::string one_line(std::string_view s) {
-  std::string out(s);
-  std::replace(out.begin(), out.end(), '\n', ' ');
-  return out;
-}
-
 // Every section but [test] is optional: an absent one reads as empty, so every key takes its default.
 TableReader section(const TableReader& top, std::string_view key, std::span<const std::string_view> keys) {
   static const toml::table empty;
@@ -305,23 +299,13 @@ std::span<const OverrideSection> shear_config_schema() { return kSchema; }
 
 ShearSeriesConfig parse_shear_config(std::string_view text, const std::string& file,
                                      const std::vector<std::string>& overrides) {
-  toml::table root;
-  try {
-    root = toml::parse(text, std::string_view(file));
-  } catch (const toml::parse_error& e) {
-    throw ConfigError(file + ":" + std::to_string(e.source().begin.line) +
-                      ": TOML syntax error: " + one_line(e.description()));
-  }
+  toml::table root = parse_toml(text, file);
   apply_overrides(root, overrides, kSchema);
   return build(std::move(root), file, overrides);
 }
 
 ShearSeriesConfig load_shear_config(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open the configuration file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_shear_config(text.str(), path, overrides);
+  return parse_shear_config(read_text_file(path, "configuration"), path, overrides);
 }
 
 }  // namespace sigran
