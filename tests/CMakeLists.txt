@@ -70,3 +70,12 @@ add_test(NAME cli.shear_bad_override_exits_2
                  "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--set;box.length=-1;--dry-run"
                  -DEXPECT=2 "-DSTDERR_REGEX=^sigran: error: --set box.length=-1: key 'box.length': [^\n]*\n$"
                  ${SIGRAN_CLI_SCRIPT})
+# A smoke test stopped by shear.max_steps: a small sample is prepared, consolidated and sheared for 50
+# steps; the run ends cleanly (exit 0) with its curve and a result marked truncated.
+add_test(NAME cli.shear_smoke_max_steps
+         COMMAND ${SIGRAN_CLI_CHECK}
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.max_steps=50;--set;test.normal_stresses=[100e3]"
+                 -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_smoke
+                 -DCHECK_FILE=test_100kPa/result.json -DMIN_LINES=5 "-DSTDOUT_REGEX=stopped after 50 shearing steps"
+                 ${SIGRAN_CLI_SCRIPT})
+set_tests_properties(cli.shear_smoke_max_steps PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")

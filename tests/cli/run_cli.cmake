@@ -1,7 +1,7 @@
 # Runs the sigran program once (or twice) for a CTest check of its exit status, its error line and
 # the files it writes. Invoked as: cmake -DPROGRAM=... -DARGS="run;file;..." -DEXPECT=<status>
 #   [-DOUT=<run dir, removed first>] [-DSTDERR_REGEX=...] [-DCHECK_FILE=<file in OUT> -DMIN_LINES=<n>]
-#   [-DSECOND_EXPECT=<status of an identical second run>] -P run_cli.cmake
+#   [-DSTDOUT_REGEX=...] [-DSECOND_EXPECT=<status of an identical second run>] -P run_cli.cmake
 if(DEFINED OUT)
   file(REMOVE_RECURSE "${OUT}")
   list(APPEND ARGS --out "${OUT}")
@@ -12,6 +12,9 @@ if(NOT status STREQUAL EXPECT)
 endif()
 if(DEFINED STDERR_REGEX AND NOT err MATCHES "${STDERR_REGEX}")
   message(FATAL_ERROR "stderr does not match '${STDERR_REGEX}':\n${err}")
+endif()
+if(DEFINED STDOUT_REGEX AND NOT out MATCHES "${STDOUT_REGEX}")
+  message(FATAL_ERROR "stdout does not match '${STDOUT_REGEX}':\n${out}")
 endif()
 if(DEFINED CHECK_FILE)
   if(NOT EXISTS "${OUT}/${CHECK_FILE}")

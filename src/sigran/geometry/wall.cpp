@@ -1,6 +1,7 @@
 // Wall controllers.
 #include "sigran/geometry/wall.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace sigran {
@@ -26,7 +27,9 @@ Vec3 ForceServo::velocity(const Wall& wall, double /*time*/, double dt) {
 Vec3 PaperServo::velocity(const Wall& wall, double /*time*/, double dt) {
   const double stress = -dot(wall.force_from_particles, wall.n) / area_;
   const double advance = 1e-3 * d_min_ * (target_stress_ - stress) / target_stress_;  // m per step
-  return (advance / dt) * wall.n;
+  double speed = advance / dt;
+  if (max_speed_ > 0.0) speed = std::clamp(speed, -max_speed_, max_speed_);
+  return speed * wall.n;
 }
 
 }  // namespace sigran

@@ -50,17 +50,18 @@ class ForceServo final : public WallController {
 };
 
 // The seed paper's servo (its eq. 7): per step the wall advances by 1e-3 d_min (S_r - S_t) / S_r along
-// its normal, S_r the required and S_t the measured stress (load / area): a step of 1e-3 d_min per step
-// when unloaded, whatever the time step, so its speed is 1e-3 d_min / dt.
+// its normal, S_r the required and S_t the measured stress (load / area). Unloaded, that is a speed of
+// 1e-3 d_min / dt (tens of m/s at real glass stiffness), which would hit the sample like a hammer: the
+// speed is capped at `max_speed` (m/s; 0: uncapped), which leaves eq. 7 untouched near its target.
 class PaperServo final : public WallController {
  public:
-  PaperServo(double target_stress, double area, double d_min)
-      : target_stress_(target_stress), area_(area), d_min_(d_min) {}
+  PaperServo(double target_stress, double area, double d_min, double max_speed = 0.0)
+      : target_stress_(target_stress), area_(area), d_min_(d_min), max_speed_(max_speed) {}
   Vec3 velocity(const Wall& wall, double time, double dt) override;
   double target_stress() const { return target_stress_; }
 
  private:
-  double target_stress_, area_, d_min_;
+  double target_stress_, area_, d_min_, max_speed_;
 };
 
 enum class WallMotion { Fixed, Velocity, Controlled };

@@ -142,12 +142,14 @@ void NeighborList::build(const Particles& p, const Domain& domain, const std::ve
   for (const auto& rows : thread_rows_) next_.neighbors.insert(next_.neighbors.end(), rows.begin(), rows.end());
   next_.history.resize(next_.neighbors.size());
 
-  // Carry history row by row.
-  const bool have_prev = pairs.offsets.size() == static_cast<std::size_t>(n) + 1;
+  // Carry history row by row. Particles appended since the last build (a new layer) have no row yet:
+  // the rows of the earlier ones still hold their contacts (appended indices are larger, and rows are
+  // sorted, so carry_row simply finds no match for them).
+  const int32_t previous = pairs.offsets.empty() ? 0 : static_cast<int32_t>(pairs.offsets.size()) - 1;
 #pragma omp parallel for schedule(static)
   for (int32_t i = 0; i < n; ++i) {
     const int32_t b0 = next_.offsets[i], b1 = next_.offsets[i + 1];
-    if (!have_prev) {
+    if (i >= previous) {
       std::fill(next_.history.begin() + b0, next_.history.begin() + b1, TangentialHistory{});
       continue;
     }

@@ -12,7 +12,7 @@ SettleResult settle(Simulation& sim, const RestCriterion& rest,
   if (rest.check_interval == 0) throw std::invalid_argument("settle: check_interval must be positive");
   SettleResult r;
   const std::uint64_t start = sim.step_count();
-  const double released_before = sim.energy_report().books.gravity_work;
+  const double released_before = rest.released_since_run_start ? 0.0 : sim.energy_report().books.gravity_work;
   while (true) {
     sim.run(rest.check_interval);
     const EnergyReport e = sim.energy_report();

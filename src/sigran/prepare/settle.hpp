@@ -10,20 +10,23 @@
 
 namespace sigran {
 
-// At rest: kinetic energy below `kinetic_ratio` x the gravity work done since settle() was called
-// (the potential energy released), checked every `check_interval` steps after `min_time`.
+// At rest: kinetic energy below `kinetic_ratio` x the potential energy released (gravity work since
+// settle() was called, or since the start of the run), checked every `check_interval` steps after `min_time`.
 struct RestCriterion {
   double kinetic_ratio = 1e-6;
   double min_time = 0.0;                // s
   double max_time = 10.0;               // s; not at rest by then: reported, not thrown
   std::uint64_t check_interval = 1000;  // steps
+  // true: the potential energy released since the start of the run (a bed that has already fallen and
+  // is relaxed again, e.g. after a stiffness ramp); false: since settle() was called (a new layer).
+  bool released_since_run_start = false;
 };
 
 struct SettleResult {
   bool at_rest = false;
   double time = 0.0;         // s, simulation time on return
   double kinetic = 0.0;      // J
-  double released = 0.0;     // J, gravity work since settle() was called
+  double released = 0.0;     // J, the reference of the criterion
   std::uint64_t steps = 0;   // taken by this call
 };
 

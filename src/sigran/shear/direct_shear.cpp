@@ -2,6 +2,7 @@
 #include "sigran/shear/direct_shear.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <numbers>
@@ -191,10 +192,11 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
       report(progress, "stiffening", static_cast<double>(stage) / std::max(1, stages), sim);
     });
     // The grain's own shear modulus, if it was given, once at full stiffness.
-    if (s.grain.shear_modulus > 0.0) sim.pairs.set_elastic(kGrain, s.grain.youngs_modulus, s.grain.shear_modulus);
+    if (s.grain.shear_modulus > 0.0) sim.set_youngs_modulus(kGrain, s.grain.youngs_modulus, s.grain.shear_modulus);
     RestCriterion rest;
     rest.kinetic_ratio = s.rest_kinetic_ratio;
     rest.min_time = sim.time();
+    rest.released_since_run_start = true;  // the bed has fallen already: the whole pour is the reference
     const double settle_time = std::min(0.2 * s.max_layer_time, static_cast<double>(s.max_settle_steps) * sim.time_step);
     rest.max_time = sim.time() + settle_time;
     rest.check_interval = 1000;
@@ -210,15 +212,12 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
   rep.time = sim.time();
   rep.steps = sim.step_count();
   const double top = bed_top(sim.particles);
+  // Interior solid fraction: lattice sampling a largest diameter away from walls and free surface; a
+  // periodic slice is sampled to half a largest diameter from its y bounds (no images needed there).
   const double m = pl.d_max;
-  const double x_lo = s.periodic_width ? 0.0 : m;
-  rep.solid_fraction = solid_fraction(sim.particles, {m, x_lo, m}, {s.length - m, s.width - x_lo, top - m}, 100);
-  if (s.periodic_width) {
-    // The lattice probe does not see periodic images; sample away from the y boundary in two halves.
-    rep.solid_fraction =
-        0.5 * (solid_fraction(sim.particles, {m, 0.0 + m, m}, {s.length - m, 0.5 * s.width, top - m}, 80) +
-               solid_fraction(sim.particles, {m, 0.5 * s.width, m}, {s.length - m, s.width - m, top - m}, 80));
-  }
+  const double y_margin = s.periodic_width ? 0.5 * pl.d_max : pl.d_max;
+  rep.solid_fraction =
+      solid_fraction(sim.particles, {m, y_margin, m}, {s.length - m, s.width - y_margin, top - m}, 100);
   rep.height = solids_volume(sim.particles) / (pl.area * rep.solid_fraction);
   rep.coordination = coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, true);
   return sim;
@@ -243,7 +242,7 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
   platen.motion = WallMotion::Controlled;
   const double sample_height = std::max(top, s.lower_height);
   if (s.servo == ServoKind::Paper) {
-    platen.controller = std::make_shared<PaperServo>(normal_stress, area, pl.d_min);
+    platen.controller = std::make_shared<PaperServo>(normal_stress, area, pl.d_min, out.velocity);
   } else {
     // Bed stiffness estimate for Hertzian packings, K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at
     // 200 kPa: about 200 MPa); the gain gives a response time of servo_response_steps steps, and the
@@ -314,6 +313,7 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
   double error_sum = 0.0;
   std::uint64_t error_count = 0;
   const double t_shear = sim.time();
+  const auto wall_start = std::chrono::steady_clock::now();
   while (true) {
     const double d = sim.walls[0].center.x - x0;
     const double stress_error = std::fabs(platen_stress() / normal_stress - 1.0);
@@ -363,11 +363,17 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
       const std::uint64_t shear_steps = static_cast<std::uint64_t>(error_count) - 1;
       const bool step_limit = s.max_shear_steps > 0 && shear_steps >= s.max_shear_steps;
       report(progress, "shearing", step_limit ? 1.0 : d / s.shear_displacement, sim);
-      if (d >= s.shear_displacement || step_limit) break;
+      out.shear_steps = shear_steps;
+      if (d >= s.shear_displacement) break;
+      if (step_limit) {
+        out.truncated = true;
+        break;
+      }
     }
     sim.step();
   }
   out.mean_stress_error = error_sum / static_cast<double>(error_count);
+  out.shear_wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return out;
 }
 

@@ -16,8 +16,8 @@
 namespace sigran {
 
 enum class ServoKind {
-  Proportional,  // velocity-limited proportional servo (the default: holds the stress without kicks)
-  Paper,         // the seed's eq. 7
+  Proportional,  // filtered, velocity-limited proportional-integral servo (the default; ForceServo)
+  Paper,         // the seed's eq. 7, its speed capped at the shear velocity (PaperServo)
 };
 
 struct DirectShearSpec {
@@ -85,8 +85,8 @@ double inertial_number(const DirectShearSpec& spec, double normal_stress, double
 
 struct SampleReport {
   std::size_t count = 0;
-  double height = 0.0;          // m, mean top of the bed (highest sphere tops, averaged)
-  double solid_fraction = 0.0;  // bulk, of the box below the height
+  double height = 0.0;          // m, solids volume / (box area x interior solid fraction)
+  double solid_fraction = 0.0;  // interior: a largest diameter away from the walls and the free surface
   double coordination = 0.0;    // rattler-free
   double time = 0.0;            // s of simulated time
   std::uint64_t steps = 0;
@@ -130,6 +130,9 @@ struct ShearReport {
   double mean_stress_error = 0.0;  // relative, during shearing
   double max_stress_error = 0.0;   // relative, instantaneous, during shearing (after the first 2 % of d)
   std::size_t lost = 0;            // particles outside the box (must be 0)
+  bool truncated = false;          // stopped by max_shear_steps before the shear displacement
+  std::uint64_t shear_steps = 0;
+  double shear_wall_seconds = 0.0;  // wall-clock time of the shearing stage
 };
 
 // Installs the platen above the bed, consolidates to `normal_stress`, restores the shearing friction,

@@ -191,6 +191,28 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
                     label + ": ");
     ShearReport r = run_direct_shear(sample, spec, stress, std::ref(line));
     line.end();
+    const fs::path dir = req.directory / ("test_" + label);
+    fs::create_directories(dir);
+    write_file(dir / "shear.csv", shear_rows_csv(r.rows));  // first: the curves survive a failed reduction
+    const double rate = r.shear_wall_seconds > 0.0 ? static_cast<double>(r.shear_steps) *
+                                                         static_cast<double>(out.sample.count) / r.shear_wall_seconds
+                                                   : 0.0;
+    if (r.truncated || r.rows.size() < 10) {
+      // A smoke test (shear.max_steps): no angles from a few steps of shear; the run itself is the result.
+      std::ostringstream js;
+      js.precision(8);
+      js << "{\n  \"normal_stress_pa\": " << stress << ",\n  \"truncated\": true,\n  \"shear_steps\": " << r.shear_steps
+         << ",\n  \"shear_displacement_m\": " << r.rows.back().shear_displacement
+         << ",\n  \"shear_particle_steps_per_s\": " << rate << ",\n  \"consolidation_stress_pa\": "
+         << r.consolidation.stress << ",\n  \"consolidation_time_s\": " << r.consolidation.time
+         << ",\n  \"lost_particles\": " << r.lost << "\n}\n";
+      write_file(dir / "result.json", js.str());
+      log << label << ": stopped after " << r.shear_steps << " shearing steps (shear.max_steps), "
+          << r.rows.back().shear_displacement * 1e3 << " mm; consolidated at " << r.consolidation.stress / 1e3
+          << " kPa; shearing at " << rate << " particle-steps/s; no angles from so short a test" << std::endl;
+      out.tests.push_back(std::move(r));
+      continue;
+    }
     ShearCurve curve;
     curve.normal_stress_pa = stress;
     for (const ShearRow& row : r.rows) {
@@ -199,24 +221,28 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
       curve.vertical_displacement_m.push_back(row.vertical_displacement);
     }
     const ShearResult a = analyse_shear(curve);
-    const fs::path dir = req.directory / ("test_" + label);
-    fs::create_directories(dir);
-    write_file(dir / "shear.csv", shear_rows_csv(r.rows));
     write_file(dir / "result.json", test_json(r, a));
     curve_files.push_back("test_" + label + "/shear.csv");
-    char msg[256];
+    char msg[320];
     std::snprintf(msg, sizeof msg,
                   "%s: v = %.4g m/s (I = %.2g), tau_max/sigma_n = %.3f, phi'_max = %.2f deg, psi_max = %.2f deg, "
-                  "phi'_cv = %.2f deg, stress error mean %.2f %% max %.2f %%, energy closure %.2f %%\n",
+                  "phi'_cv = %.2f deg, stress error mean %.2f %% max %.2f %%, energy closure %.2f %%, %.3g "
+                  "particle-steps/s\n",
                   label.c_str(), r.velocity, r.inertial_number, a.peak_stress_ratio, a.phi_max_deg, a.psi_max_deg,
                   a.phi_cv_deg, 100 * r.mean_stress_error, 100 * r.max_stress_error,
-                  100 * r.rows.back().energy.relative_closure_error());
+                  100 * r.rows.back().energy.relative_closure_error(), rate);
     log << msg << std::flush;
     if (r.inertial_number > 1e-3 * (1 + 1e-9))
       log << "warning: " << label << " sheared at I = " << r.inertial_number
           << " > 1e-3: not quasi-static; results depend on the shear rate\n";
     out.tests.push_back(std::move(r));
     out.results.push_back(a);
+  }
+  if (out.results.empty()) {
+    out.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    log << "no test ran to its shear displacement: no table; series done in " << format_duration(out.wall_seconds)
+        << "; results in " << req.directory.string() << '\n';
+    return out;
   }
   out.envelopes = fit_series_envelopes(out.results);
   const std::optional<Envelope> origin = out.envelopes.through_origin;

@@ -255,6 +255,14 @@ void check_consistency(const TableReader& box, const TableReader& sample, const 
     const double v = key == "length" ? s.length : key == "width" ? s.width : s.lower_height;
     box.require(key, v > d_max, grain_size);
   }
+  if (s.periodic_width) {
+    // The engine's periodic neighbour grid needs two cells across: twice (largest diameter + skin), the
+    // skin being 0.4 of the smallest diameter.
+    const double needed = 2.0 * (d_max + 0.4 * s.size_scale * s.sizes.min_diameter());
+    box.require("width", s.width >= needed,
+                "a periodic slice must be at least " + num(needed) +
+                    " m wide (twice the largest grain plus the neighbour-list skin)");
+  }
   if (s.count == 0)
     sample.require("height", s.sample_height > s.lower_height,
                    "must exceed box.lower_height (" + num(s.lower_height) +

@@ -84,10 +84,27 @@ void Simulation::initialise() {
     w.n = cross(w.u, w.v);
   }
   rebuild_lists();
-  compute_forces();
+  if (!initialised_) {
+    compute_forces();
+    initial_energy_ = energy_state();
+  } else {
+    // Again, after particles or walls were added: the forces are evaluated at an instant already
+    // integrated, so the contact histories, the books and the energy baseline must not move (appended
+    // particles and walls start at rest and out of contact, so the books stay consistent).
+    std::vector<TangentialHistory> pair_history = lists_.pairs.history;
+    std::vector<std::vector<TangentialHistory>> wall_history;
+    for (const WallList& wl : lists_.walls) wall_history.push_back(wl.history);
+    const EnergyBooks books = books_;
+    const std::vector<double> sliding = particles.dissipated_sliding, rolling = particles.dissipated_rolling;
+    compute_forces();
+    lists_.pairs.history = std::move(pair_history);
+    for (std::size_t w = 0; w < lists_.walls.size(); ++w) lists_.walls[w].history = std::move(wall_history[w]);
+    books_ = books;
+    particles.dissipated_sliding = sliding;
+    particles.dissipated_rolling = rolling;
+  }
   wall_force_previous_.resize(walls.size());
   for (std::size_t w = 0; w < walls.size(); ++w) wall_force_previous_[w] = -walls[w].force_from_particles;
-  initial_energy_ = energy_state();
   initialised_ = true;
 }
 
@@ -106,8 +123,8 @@ void Simulation::update_time_step() {
   }
 }
 
-void Simulation::set_youngs_modulus(int material, double youngs_modulus) {
-  pairs.set_elastic(material, youngs_modulus);
+void Simulation::set_youngs_modulus(int material, double youngs_modulus, double shear_modulus) {
+  pairs.set_elastic(material, youngs_modulus, shear_modulus);
   if (initialised_) update_time_step();
 }
 

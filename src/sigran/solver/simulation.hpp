@@ -35,7 +35,9 @@ class Simulation {
   double skin = 0;        // m, Verlet skin; 0 = 0.4 x smallest diameter (set in initialise())
 
   // Checks the set-up, fixes the time step, builds the lists and computes the forces at t = 0.
-  // Throws std::invalid_argument with a readable reason.
+  // Throws std::invalid_argument with a readable reason. May be called again after appending particles
+  // (at rest, not overlapping) or walls (out of contact): contact history, energy books and the energy
+  // baseline carry on.
   void initialise();
   void step();
   void run(std::uint64_t steps) {
@@ -59,7 +61,8 @@ class Simulation {
   // Changes a material's Young's modulus during a run (a stiffness ramp), keeping contact history (the
   // Mindlin springs are rescaled by the contact law). An automatic time step follows the new Rayleigh
   // step; a fixed one above it is refused.
-  void set_youngs_modulus(int material, double youngs_modulus);
+  // shear_modulus 0: from E and nu.
+  void set_youngs_modulus(int material, double youngs_modulus, double shear_modulus = 0.0);
 
  private:
   // One per OpenMP thread, each on its own cache lines: a thread writes only its own buffer in the
