@@ -101,3 +101,32 @@ TEST(Determinism, SameThreadCountSameBytes) {
   omp_set_num_threads(previous);
 #endif
 }
+
+TEST(Determinism, TeamFixedAtInitialise) {
+  // A simulation keeps the thread team it was initialised with: lowering the OpenMP thread count later
+  // (a caller's omp_set_num_threads) must neither leave a per-thread buffer stale nor change the result.
+#ifdef _OPENMP
+  const int previous = omp_get_max_threads();
+  auto final_state = [](bool change) {
+    omp_set_num_threads(2);
+    PairInput pp;
+    pp.sliding_friction = 0.3;
+    pp.damping_ratio = 0.2;
+    Simulation sim = gas_box(pp, {0, 0, -9.81}, 800);
+    sim.initialise();
+    if (change) omp_set_num_threads(1);
+    sim.run(2000);
+    std::vector<double> out;
+    for (const Vec3& v : sim.particles.velocity) out.insert(out.end(), {v.x, v.y, v.z});
+    out.push_back(sim.energy_report().books.gravity_work);
+    return out;
+  };
+  const auto a = final_state(false);
+  const auto b = final_state(true);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+  omp_set_num_threads(previous);
+#else
+  GTEST_SKIP() << "built without OpenMP";
+#endif
+}

@@ -68,8 +68,10 @@ void Simulation::initialise() {
   }
   for (std::size_t i = 0; i < n; ++i) particles.position[i] = domain.wrap(particles.position[i]);
 
-  const int threads = max_threads();
-  buffers_.resize(threads);
+  // The team is fixed here: every region that writes per-thread buffers runs with exactly this many
+  // threads, so a later omp_set_num_threads() cannot leave a buffer stale or index past the end.
+  if (!initialised_) team_ = max_threads();
+  buffers_.resize(static_cast<std::size_t>(team_));
   for (auto& b : buffers_) {
     b.force.assign(n, {});
     b.torque.assign(n, {});
@@ -149,7 +151,7 @@ void Simulation::kick_and_drift() {
   const double dt = time_step, half = 0.5 * time_step;
   Particles& p = particles;
   const Vec3 g = gravity;
-#pragma omp parallel
+#pragma omp parallel num_threads(team_)
   {
     double power = 0.0;
 #pragma omp for schedule(static)
@@ -314,7 +316,7 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
 void Simulation::compute_forces() {
   const auto n = static_cast<std::int64_t>(particles.size());
   const bool periodic = domain.any_periodic();
-#pragma omp parallel
+#pragma omp parallel num_threads(team_)
   {
     ThreadBuffers& buf = buffers_[thread_id()];
     std::fill(buf.force.begin(), buf.force.end(), Vec3{});

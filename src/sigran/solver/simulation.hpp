@@ -100,6 +100,7 @@ class Simulation {
   std::size_t contacts_ = 0;
   bool initialised_ = false;
   bool automatic_time_step_ = false;
+  int team_ = 1;  // OpenMP threads of the force and integration regions, fixed at the first initialise()
 };
 
 }  // namespace sigran
