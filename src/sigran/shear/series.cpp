@@ -163,6 +163,11 @@ SeriesEstimate estimate_series(const DirectShearSpec& spec, const std::vector<do
 
 SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
   if (req.normal_stresses.empty()) throw std::invalid_argument("no normal stresses to test");
+  for (std::size_t a = 0; a < req.normal_stresses.size(); ++a)
+    for (std::size_t b = a + 1; b < req.normal_stresses.size(); ++b)
+      if (kpa_label(req.normal_stresses[a]) == kpa_label(req.normal_stresses[b]))
+        throw std::invalid_argument("normal stresses " + kpa_label(req.normal_stresses[a]) +
+                                    " appear twice: each test needs its own directory");
   if (fs::exists(req.directory) && !fs::is_empty(req.directory) && !req.force)
     throw std::invalid_argument("run directory " + req.directory.string() +
                                 " exists and is not empty; choose another with --out, or --force");
