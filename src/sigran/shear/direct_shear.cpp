@@ -241,18 +241,19 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
                      0.5 * s.width + (s.periodic_width ? t : 0.0), 0.5 * s.length, t);
   platen.motion = WallMotion::Controlled;
   const double sample_height = std::max(top, s.lower_height);
+  const double platen_cap = s.platen_max_speed > 0.0 ? s.platen_max_speed : out.velocity;
   if (s.servo == ServoKind::Paper) {
-    platen.controller = std::make_shared<PaperServo>(normal_stress, area, pl.d_min, out.velocity);
+    platen.controller = std::make_shared<PaperServo>(normal_stress, area, pl.d_min, platen_cap);
   } else {
     // Bed stiffness estimate for Hertzian packings, K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at
-    // 200 kPa: about 200 MPa); the gain gives a response time of servo_response_steps steps, and the
-    // speed cap is the shear velocity (dilation is slower than that).
+    // 200 kPa: about 200 MPa); the gain gives a response time of servo_response_steps steps; the
+    // speed cap defaults to the shear velocity (dilation is slower than that).
     const double bulk = 0.2 * std::cbrt(s.grain.youngs_modulus * s.grain.youngs_modulus * normal_stress);
     const double stiffness = bulk * area / sample_height;
     const double response = s.servo_response_steps * pl.time_step;  // s
     const double gain = 1.0 / (stiffness * response);
     platen.controller =
-        std::make_shared<ForceServo>(target_force, gain, out.velocity, s.servo_filter_steps, 4.0 * response);
+        std::make_shared<ForceServo>(target_force, gain, platen_cap, s.servo_filter_steps, 4.0 * response);
   }
   sim.walls.push_back(platen);
   sim.time_step_fraction = s.time_step_fraction;  // the automatic step follows at initialise()

@@ -51,6 +51,10 @@ struct DirectShearSpec {
   double servo_response_steps = 1600;  // proportional servo: response time in time steps
   double servo_filter_steps = 400;     // proportional servo: smoothing of the measured load, steps
   double stress_tolerance = 0.01;     // consolidation holds when the mean stress is within this
+  // Speed cap of the platen servo (m/s; 0: the shear velocity of the test). The unloaded eq. 7 servo
+  // moves 1e-3 d_min per step (40 m/s at real glass stiffness); a cap near the shear velocity makes the
+  // approach across the bed's roughness (about a largest diameter) take millions of steps there.
+  double platen_max_speed = 0.0;
   double shear_displacement = 8e-3;   // m
   double inertial_number = 1e-3;      // the shear velocity follows from it unless shear_velocity > 0
   double shear_velocity = 0.0;        // m/s

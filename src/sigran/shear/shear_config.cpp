@@ -35,7 +35,8 @@ constexpr std::string_view kSampleKeys[] = {"sizes",
                                             "rest_kinetic_ratio",
                                             "max_layer_time"};
 constexpr std::string_view kSizesKeys[] = {"diameters", "passing", "basis"};
-constexpr std::string_view kConsolidationKeys[] = {"servo", "response_steps", "filter_steps", "tolerance"};
+constexpr std::string_view kConsolidationKeys[] = {"servo", "response_steps", "filter_steps", "tolerance",
+                                                   "max_speed"};
 constexpr std::string_view kShearKeys[] = {"displacement",       "inertial_number",
                                            "velocity",           "record_interval",
                                            "time_step_fraction", "deposition_time_step_fraction",
@@ -210,6 +211,8 @@ void read_consolidation(const TableReader& t, DirectShearSpec& s) {
   positive(t, "response_steps", s.servo_response_steps, "time steps");
   s.servo_filter_steps = t.get<double>("filter_steps", s.servo_filter_steps);
   t.require("filter_steps", s.servo_filter_steps >= 1.0, "must be at least 1 (time steps; 1 = no smoothing)");
+  s.platen_max_speed = t.get<double>("max_speed", s.platen_max_speed);
+  t.require("max_speed", s.platen_max_speed >= 0.0, "must be 0 (the shear velocity) or a positive speed (m/s)");
   s.stress_tolerance = t.get<double>("tolerance", s.stress_tolerance);
   t.require("tolerance", s.stress_tolerance > 0.0 && s.stress_tolerance < 1.0,
             "must lie in (0, 1) (relative deviation of the mean stress)");
