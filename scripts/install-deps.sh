@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(cmake g++ make pkg-config libtomlplusplus-dev libcli11-dev libfmt-dev libgtest-dev
-          libbenchmark-dev python3 python3-matplotlib python3-numpy)
+          libbenchmark-dev python3 python3-matplotlib python3-numpy python3-vtk9)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -79,3 +79,19 @@ add_test(NAME cli.shear_smoke_max_steps
                  -DCHECK_FILE=test_100kPa/result.json -DMIN_LINES=5 "-DSTDOUT_REGEX=stopped after 50 shearing steps"
                  ${SIGRAN_CLI_SCRIPT})
 set_tests_properties(cli.shear_smoke_max_steps PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+
+# --- Micro-scale VTK output (micro/) ---------------------------------------------------------------------
+# A hand-built frame written as .vtp/.pvd (write_vtk_sample) and read back by VTK's own XML reader
+# (check_vtk.py, Debian's python3 with python3-vtk9); skipped (code 77) where the vtk module is missing.
+add_executable(write_vtk_sample micro/write_vtk_sample.cpp)
+target_link_libraries(write_vtk_sample PRIVATE sigran sigran_warnings)
+set(SIGRAN_VTK_DIR ${CMAKE_CURRENT_BINARY_DIR}/micro_runs/vtk)
+add_test(NAME micro.vtk_files_write COMMAND write_vtk_sample ${SIGRAN_VTK_DIR})
+set_tests_properties(micro.vtk_files_write PROPERTIES FIXTURES_SETUP micro_vtk_files)
+if(EXISTS ${SIGRAN_PLOT_PYTHON})
+  add_test(NAME micro.vtk_files_read_back_by_vtk
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/micro/check_vtk.py ${SIGRAN_VTK_DIR})
+  set_tests_properties(micro.vtk_files_read_back_by_vtk
+                       PROPERTIES FIXTURES_REQUIRED micro_vtk_files SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
+# --- end of micro-scale VTK output -----------------------------------------------------------------------

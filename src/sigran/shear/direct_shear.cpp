@@ -118,6 +118,10 @@ DirectShearPlan plan(const DirectShearSpec& s) {
   return p;
 }
 
+double frame_interval(const DirectShearSpec& s) {
+  return s.frame_interval > 0.0 ? s.frame_interval : s.shear_displacement / 60.0;
+}
+
 double shear_velocity(const DirectShearSpec& s, double normal_stress) {
   if (s.shear_velocity > 0.0) return s.shear_velocity;
   return 10.0 * s.inertial_number * std::sqrt(normal_stress / s.grain.density);
@@ -311,6 +315,10 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
   const double x0 = sim.walls[0].center.x;
   const double solids = solids_volume(sim.particles);
   double next_record = 0.0;
+  const double frame_step = frame_interval(s);
+  double next_frame = 0.0;
+  const FrameBaseline frame_base = s.micro ? frame_baseline(sim) : FrameBaseline{};
+  out.d50 = pl.d50;
   double error_sum = 0.0;
   std::uint64_t error_count = 0;
   const double t_shear = sim.time();
@@ -322,7 +330,18 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
     ++error_count;
     if (d > 0.02 * s.shear_displacement) out.max_stress_error = std::max(out.max_stress_error, stress_error);
     const bool last_step = s.max_shear_steps > 0 && error_count - 1 >= s.max_shear_steps;
-    if (d >= next_record - 1e-15 || d >= s.shear_displacement || last_step) {
+    const bool finishing = d >= s.shear_displacement || last_step;
+    if (s.micro && (d >= next_frame - 1e-15 || finishing)) {
+      MicroFrame f = capture_frame(sim, frame_base, out.frames.empty() ? nullptr : &out.frames.back(), t_shear);
+      f.shear_displacement = d;
+      f.length = s.length;
+      f.width = s.width;
+      f.lower_height = s.lower_height;
+      f.periodic_width = s.periodic_width;
+      out.frames.push_back(std::move(f));
+      while (next_frame <= d + 1e-15) next_frame += frame_step;
+    }
+    if (d >= next_record - 1e-15 || finishing) {
       ShearRow row;
       row.time = sim.time() - t_shear;
       row.shear_displacement = d;

@@ -11,6 +11,7 @@
 
 #include "sigran/core/material.hpp"
 #include "sigran/core/size_distribution.hpp"
+#include "sigran/micro/frame.hpp"
 #include "sigran/solver/simulation.hpp"
 
 namespace sigran {
@@ -70,7 +71,19 @@ struct DirectShearSpec {
   // 0.05; deposition runs at 0.2 (gravity-level forces).
   double time_step_fraction = 0.05;
   double deposition_time_step_fraction = 0.2;
+
+  // Micro-scale frames (issue 4): a copy of the particles and contacts every frame_interval of shear
+  // displacement, kept in memory until the test ends, when the characteristic states O-E (known only
+  // then) take the nearest frame. Memory: about 150 B per particle and 140 B per contact per frame.
+  bool micro = true;
+  double frame_interval = 0.0;  // m of shear displacement; 0: shear_displacement / 60
+  bool write_frames = false;    // also write every frame as VTK (frames/), not only the states
+  double grid_cell_d50 = 2.0;   // cell size of the x-z field maps, in d50 (solid fraction needs >= 2)
+  double profile_bin_d50 = 1.0; // bin height of the profiles over z and of the band measures, in d50
 };
+
+// The frame interval of a spec (m of shear displacement).
+double frame_interval(const DirectShearSpec& spec);
 
 // Size and derived quantities of a spec, before anything runs (for the up-front estimate).
 struct DirectShearPlan {
@@ -137,6 +150,8 @@ struct ShearReport {
   bool truncated = false;          // stopped by max_shear_steps before the shear displacement
   std::uint64_t shear_steps = 0;
   double shear_wall_seconds = 0.0;  // wall-clock time of the shearing stage
+  std::vector<MicroFrame> frames;   // every frame_interval from d = 0 (spec.micro), the last at the end
+  double d50 = 0.0;                 // m, of the sample (by mass), for the micro-scale measures
 };
 
 // Installs the platen above the bed, consolidates to `normal_stress`, restores the shearing friction,

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "sigran/io/progress.hpp"
+#include "sigran/micro/micro_output.hpp"
 
 namespace sigran {
 
@@ -202,6 +203,9 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
     const double rate = r.shear_wall_seconds > 0.0 ? static_cast<double>(r.shear_steps) *
                                                          static_cast<double>(out.sample.count) / r.shear_wall_seconds
                                                    : 0.0;
+    if (spec.micro && spec.write_frames)
+      log << label << ": " << write_all_frames(dir / "frames", r) << " VTK files of " << r.frames.size()
+          << " frames in " << (dir / "frames").string() << '\n';
     if (r.truncated || r.rows.size() < 10) {
       // A smoke test (shear.max_steps): no angles from a few steps of shear; the run itself is the result.
       std::ostringstream js;
@@ -215,6 +219,8 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
       log << label << ": stopped after " << r.shear_steps << " shearing steps (shear.max_steps), "
           << r.rows.back().shear_displacement * 1e3 << " mm; consolidated at " << r.consolidation.stress / 1e3
           << " kPa; shearing at " << rate << " particle-steps/s; no angles from so short a test" << std::endl;
+      r.frames.clear();
+      r.frames.shrink_to_fit();
       out.tests.push_back(std::move(r));
       continue;
     }
@@ -227,6 +233,29 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
     }
     const ShearResult a = analyse_shear(curve);
     write_file(dir / "result.json", test_json(r, a));
+    if (spec.micro) {
+      const MicroSummary m = write_micro_outputs(dir / "micro", r, a, spec);
+      log << label << ": micro-scale states in " << (dir / "micro").string() << " (states.pvd for ParaView):\n";
+      for (const MicroState& st : m.states) {
+        char row[256];
+        std::snprintf(row, sizeof row,
+                      "  %c d = %5.2f mm: band centre %5.2f / %5.2f d50, thickness %5.2f / %5.2f d50 (velocity / "
+                      "rotation), extent %3.0f %%, fabric anisotropy %.3f, strong chains at %5.1f deg\n",
+                      st.name, 1e3 * st.frame_displacement, st.band.velocity.centre_d50, st.band.rotation.centre_d50,
+                      st.band.velocity.thickness_d50, st.band.rotation.thickness_d50, 100 * st.extent.extent,
+                      st.fabric.all.anisotropy, st.fabric.strong.major_angle_xz_deg);
+        log << row;
+      }
+      if (!req.plot_script.empty()) {
+        const fs::path script = fs::path(req.plot_script).parent_path() / "plot_micro.py";
+        const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + dir.string() + "'";
+        log << (std::system(cmd.c_str()) == 0 ? "  pictures: force_network, velocity_maps, rotation_maps, band_profiles, "
+                                                "band_extent, energy_budget, energy_maps (.png)\n"
+                                              : "  pictures not made (needs Debian's python3-matplotlib)\n");
+      }
+    }
+    r.frames.clear();  // the frames of a full-scale test are gigabytes: free them before the next test
+    r.frames.shrink_to_fit();
     curve_files.push_back("test_" + label + "/shear.csv");
     char msg[320];
     std::snprintf(msg, sizeof msg,

@@ -17,7 +17,7 @@ namespace {
 
 // ---- schema ----
 constexpr std::string_view kRootKeys[] = {"test",   "box",           "grain", "wall",  "contact",
-                                          "sample", "consolidation", "shear", "output"};
+                                          "sample", "consolidation", "shear", "micro", "output"};
 constexpr std::string_view kTestKeys[] = {"kind", "description", "normal_stresses", "threads"};
 constexpr std::string_view kBoxKeys[] = {"length", "width", "lower_height", "periodic_width",
                                          "wall_thickness"};
@@ -41,6 +41,8 @@ constexpr std::string_view kShearKeys[] = {"displacement",       "inertial_numbe
                                            "velocity",           "record_interval",
                                            "time_step_fraction", "deposition_time_step_fraction",
                                            "max_steps"};
+constexpr std::string_view kMicroKeys[] = {"enabled", "frame_interval", "write_frames", "grid_cell_d50",
+                                           "profile_bin_d50"};
 constexpr std::string_view kOutputKeys[] = {"directory"};
 
 constexpr OverrideSection kSchema[] = {
@@ -52,6 +54,7 @@ constexpr OverrideSection kSchema[] = {
     {"sample", false, kSampleKeys},
     {"consolidation", false, kConsolidationKeys},
     {"shear", false, kShearKeys},
+    {"micro", false, kMicroKeys},
     {"output", false, kOutputKeys},
 };
 
@@ -237,6 +240,16 @@ void read_shear(const TableReader& t, DirectShearSpec& s) {
   s.max_shear_steps = static_cast<std::uint64_t>(max_steps);
 }
 
+void read_micro(const TableReader& t, DirectShearSpec& s) {
+  s.micro = t.get<bool>("enabled", s.micro);
+  s.frame_interval = t.get<double>("frame_interval", s.frame_interval);
+  t.require("frame_interval", s.frame_interval >= 0.0 && s.frame_interval < s.shear_displacement,
+            "must be 0 (shear.displacement / 60) or a positive shear displacement (m) below shear.displacement");
+  s.write_frames = t.get<bool>("write_frames", s.write_frames);
+  positive(t, "grid_cell_d50", s.grid_cell_d50, "d50 (cell size of the field maps)");
+  positive(t, "profile_bin_d50", s.profile_bin_d50, "d50 (bin height of the profiles)");
+}
+
 // Checks across sections, once every value is read.
 void check_consistency(const TableReader& box, const TableReader& sample, const TableReader& shear,
                        const DirectShearSpec& s) {
@@ -297,6 +310,7 @@ ShearSeriesConfig build(toml::table root, const std::string& file,
   read_consolidation(section(top, "consolidation", kConsolidationKeys), s);
   const TableReader shear = section(top, "shear", kShearKeys);
   read_shear(shear, s);
+  read_micro(section(top, "micro", kMicroKeys), s);
   const TableReader output = section(top, "output", kOutputKeys);
   c.output_directory = output.get<std::string>("directory", "runs/" + c.name);
   output.require("directory", !c.output_directory.empty(), "must not be empty");
