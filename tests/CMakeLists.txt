@@ -95,3 +95,20 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
                        PROPERTIES FIXTURES_REQUIRED micro_vtk_files SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()
 # --- end of micro-scale VTK output -----------------------------------------------------------------------
+
+# --- Micro-scale results of a real run -------------------------------------------------------------------
+# A small sample sheared 1.5 mm (about 500 beads, 30 s on one thread): its micro/ files (VTK read back by
+# VTK's reader) agree with the run's own outputs (check_run_micro.py).
+set(SIGRAN_MICRO_RUN ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_micro)
+add_test(NAME cli.shear_micro_small_run
+         COMMAND ${SIGRAN_CLI_CHECK}
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.displacement=1.5e-3;--set;test.normal_stresses=[100e3]"
+                 -DEXPECT=0 -DOUT=${SIGRAN_MICRO_RUN} -DCHECK_FILE=test_100kPa/micro/band.csv -DMIN_LINES=7
+                 "-DSTDOUT_REGEX=micro-scale states in" ${SIGRAN_CLI_SCRIPT})
+set_tests_properties(cli.shear_micro_small_run PROPERTIES FIXTURES_SETUP micro_run ENVIRONMENT "OMP_NUM_THREADS=1")
+if(EXISTS ${SIGRAN_PLOT_PYTHON})
+  add_test(NAME micro.run_files_agree_with_the_run
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/micro/check_run_micro.py ${SIGRAN_MICRO_RUN} 100kPa)
+  set_tests_properties(micro.run_files_agree_with_the_run
+                       PROPERTIES FIXTURES_REQUIRED micro_run SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()

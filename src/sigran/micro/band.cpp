@@ -21,12 +21,23 @@ struct Curve {
   std::size_t size() const { return z.size(); }
 };
 
+// Bins holding fewer than half the median population are left out: the partial layer of grains under
+// the platen (or on the floor) is a handful of grains whose mean spin is noise, and it would otherwise
+// pass for the band's rotation peak.
 template <class F>
 Curve curve_of(const Profile& p, F value) {
+  std::vector<std::size_t> filled;
+  for (const std::size_t n : p.count)
+    if (n > 0) filled.push_back(n);
+  std::size_t min_count = 1;
+  if (!filled.empty()) {
+    std::nth_element(filled.begin(), filled.begin() + static_cast<std::ptrdiff_t>(filled.size() / 2), filled.end());
+    min_count = std::max<std::size_t>(1, filled[filled.size() / 2] / 2);
+  }
   Curve c;
   for (std::size_t k = 0; k < p.z.size(); ++k) {
     const double y = value(k);
-    if (p.count[k] == 0 || !std::isfinite(y)) continue;
+    if (p.count[k] < min_count || !std::isfinite(y)) continue;
     c.z.push_back(p.z[k]);
     c.y.push_back(y);
   }

@@ -25,7 +25,8 @@ struct BandReport {
   double rotation_baseline_rad_s = 0.0, rotation_peak_rad_s = 0.0;  // of r(z), see measure_band
 };
 
-// The band from a height profile (bins increasing in z; empty bins, NaN, are skipped). v: the velocity
+// The band from a height profile (bins increasing in z; empty bins, NaN, and bins holding fewer than
+// half the median population, the partial layers at the platen and the floor, are skipped). v: the velocity
 // of the lower half along x (m/s, the upper half is held); d50: m, for the values in d50. Between bins,
 // every quantity is linear in z.
 //

@@ -35,7 +35,7 @@ std::size_t nearest_frame(const std::vector<MicroFrame>& frames, double d) {
   return best;
 }
 
-std::string json_number(double x) { return std::isfinite(x) ? fmt::format("{:.8g}", x) : "null"; }
+std::string json_number(double x) { return std::isfinite(x) ? fmt::format("{:.10g}", x) : "null"; }
 
 std::string band_json(const BandMeasure& b) {
   return fmt::format("{{\"found\": {}, \"centre_m\": {}, \"thickness_m\": {}, \"centre_d50\": {}, \"thickness_d50\": {}}}",
