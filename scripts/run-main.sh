@@ -10,4 +10,4 @@ cmake --preset release >/dev/null
 cmake --build --preset release -j "$(nproc)" --target sigran_cli
 out="runs/direct_shear_quick-$(date +%Y%m%d-%H%M%S)"
 build/release/sigran shear examples/direct_shear_quick.toml --out "$out" "$@"
-echo "results in $out: table3.md, summary.json, figure2_stress_ratio_dilation.png, figure3_failure_envelope.png"
+echo "results in $out: table3.md, summary.json, figure2_stress_ratio_dilation.png, figure3_failure_envelope.png; per test, micro/ (states.pvd for ParaView, band.csv, fabric.csv, energy_budget.csv, PNGs)"

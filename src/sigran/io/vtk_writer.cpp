@@ -2,6 +2,8 @@
 // block are built in memory, one pass over each array, and written with one open and one rename.
 #include "sigran/io/vtk_writer.hpp"
 
+#include "sigran/io/atomic_file.hpp"
+
 #include <fmt/format.h>
 
 #include <array>
@@ -67,34 +69,6 @@ std::string xml_escape(std::string_view s) {
     }
   }
   return out;
-}
-
-// The whole content goes to NAME.part and is renamed only once complete: a crash or a full disk never
-// leaves a truncated file under the real name for ParaView to choke on.
-void write_atomically(const fs::path& path, std::initializer_list<std::string_view> pieces) {
-  fs::path part = path;
-  part += ".part";
-  std::error_code ec;
-  {
-    std::ofstream out(part, std::ios::binary | std::ios::trunc);
-    if (!out)
-      throw std::runtime_error(
-          fmt::format("cannot open '{}' for writing: {}", part.string(), std::strerror(errno)));
-    for (std::string_view s : pieces) out.write(s.data(), static_cast<std::streamsize>(s.size()));
-    out.close();
-    if (!out) {
-      const std::string why = std::strerror(errno);
-      fs::remove(part, ec);
-      throw std::runtime_error(fmt::format("cannot write '{}': {}", part.string(), why));
-    }
-  }
-  fs::rename(part, path, ec);
-  if (ec) {
-    const std::string why = ec.message();
-    fs::remove(part, ec);
-    throw std::runtime_error(
-        fmt::format("cannot rename '{}' to '{}': {}", part.string(), path.string(), why));
-  }
 }
 
 // One PolyData file being assembled: XML elements in `xml_`, array bytes in `blob_` in the same order.

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <stdexcept>
 
+#include "sigran/io/atomic_file.hpp"
 #include "sigran/io/vtk_writer.hpp"
 #include "sigran/micro/fields.hpp"
 
@@ -18,15 +19,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void write_text(const fs::path& path, const std::string& text) {
-  const fs::path part = path.string() + ".part";
-  {
-    std::ofstream out(part, std::ios::binary);
-    out << text;
-    if (!out) throw std::runtime_error("cannot write " + part.string());
-  }
-  fs::rename(part, path);
-}
+void write_text(const fs::path& path, const std::string& content) { write_atomically(path, {content}); }
 
 std::size_t nearest_frame(const std::vector<MicroFrame>& frames, double d) {
   std::size_t best = 0;

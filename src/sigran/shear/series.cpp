@@ -13,6 +13,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sigran/io/atomic_file.hpp"
 #include "sigran/io/progress.hpp"
 #include "sigran/micro/micro_output.hpp"
 
@@ -23,15 +24,7 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-void write_file(const fs::path& path, const std::string& content) {
-  const fs::path part = path.string() + ".part";
-  {
-    std::ofstream out(part, std::ios::binary);
-    out << content;
-    if (!out) throw std::runtime_error("cannot write " + part.string());
-  }
-  fs::rename(part, path);
-}
+void write_file(const fs::path& path, const std::string& content) { write_atomically(path, {content}); }
 
 std::string kpa_label(double stress) {
   char buf[32];
