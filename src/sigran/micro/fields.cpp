@@ -90,8 +90,13 @@ PlaneField plane_field(const MicroFrame& frame, const GridSpec& grid) {
     const std::size_t c = grid.index(ix, iz);
     const double r = frame.radius[p];
     const double m = at(frame.mass, p);
-    const Vec3 v = p < frame.velocity.size() ? frame.velocity[p] : Vec3{};
-    const Vec3 w = p < frame.angular_velocity.size() ? frame.angular_velocity[p] : Vec3{};
+    // The means over the frame interval where the frame has them: an instant's velocities carry the
+    // grains' rattling, of the order of the shear velocity itself in a dense packing at I = 1e-3.
+    const std::vector<Vec3>& vs = frame.mean_velocity.size() == frame.size() ? frame.mean_velocity : frame.velocity;
+    const std::vector<Vec3>& ws =
+        frame.mean_angular_velocity.size() == frame.size() ? frame.mean_angular_velocity : frame.angular_velocity;
+    const Vec3 v = p < vs.size() ? vs[p] : Vec3{};
+    const Vec3 w = p < ws.size() ? ws[p] : Vec3{};
     ++f.count[c];
     f.solid_fraction[c] += 4.0 / 3.0 * std::numbers::pi * r * r * r;
     mass[c] += m;

@@ -59,6 +59,8 @@ GridSpec frame_grid(const MicroFrame& frame, double cell_m);
 //  - velocity_x, velocity_z: mass-weighted means (m/s): the momentum of the cell over its mass.
 //  - rotation_rate_y: the number mean of angular_velocity.y (rad/s); rotation_rate: the number mean of
 //    |angular_velocity| (rad/s). Number means, so that a small grain spinning counts as a grain.
+//  Velocities and rotation rates are the frame's means over its interval (mean_velocity,
+//  mean_angular_velocity) where it has them, else the instant's.
 //  - sliding_rate_density: sum of the particles' sliding_rate / cell volume (W/m^3).
 //  - rotational_energy_density, dissipated_sliding_density, dissipated_rolling_density: sums / cell
 //    volume (J/m^3).

@@ -54,10 +54,16 @@ MicroFrame capture_frame(const Simulation& sim, const FrameBaseline& base, const
     f.rotational_energy[i] = 0.5 / p.inv_inertia[i] * norm2(p.angular_velocity[i]);
   }
   f.time = sim.time() - time_origin;
+  f.mean_velocity = p.velocity;
+  f.mean_angular_velocity = p.angular_velocity;
   if (previous != nullptr && previous->size() == n && f.time > previous->time) {
     const double inv_dt = 1.0 / (f.time - previous->time);
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n; ++i) {
       f.sliding_rate[i] = (f.dissipated_sliding[i] - previous->dissipated_sliding[i]) * inv_dt;
+      // Positions are wrapped into a periodic domain: the minimum image is the displacement.
+      f.mean_velocity[i] = inv_dt * sim.domain.minimum_image(f.position[i] - previous->position[i]);
+      f.mean_angular_velocity[i] = inv_dt * (f.rotation[i] - previous->rotation[i]);
+    }
   }
 
   const PairList& list = sim.neighbors().pairs;

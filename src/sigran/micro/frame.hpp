@@ -51,6 +51,10 @@ struct MicroFrame {
   std::vector<double> dissipated_sliding, dissipated_rolling;  // J, since the start of shearing
   std::vector<double> sliding_rate;  // W: sliding dissipation rate since the previous frame (0 at O)
   std::vector<double> rotational_energy;  // J, 1/2 I w^2
+  // Means since the previous frame (displacement and rotation over the interval / its duration; the
+  // instant's values at the first frame): the fields and the band use them, being far less noisy.
+  std::vector<Vec3> mean_velocity;          // m/s
+  std::vector<Vec3> mean_angular_velocity;  // rad/s
 
   std::vector<ContactRecord> contacts;
   std::vector<WallRecord> walls;
