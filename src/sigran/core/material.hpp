@@ -2,6 +2,7 @@
 // The pair table is computed once at set-up so that the contact loop only indexes a flat array.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,27 @@ class PairTable {
   const std::vector<Material>& materials() const { return materials_; }
   int count() const { return count_; }
   int find(const std::string& name) const;  // -1 when unknown
+  // Checkpoints (binary_io.hpp): every material and pair parameter, bit for bit.
+  template <class Writer>
+  void save(Writer& out) const {
+    out.template put<std::uint64_t>(materials_.size());
+    for (const Material& m : materials_) {
+      out.put(m.name);
+      for (double x : {m.youngs_modulus, m.shear_modulus, m.poisson_ratio, m.density}) out.put(x);
+    }
+    out.put(params_);
+    out.put(count_);
+  }
+  template <class Reader>
+  void load(Reader& in) {
+    materials_.resize(in.template get<std::uint64_t>());
+    for (Material& m : materials_) {
+      in.get(m.name);
+      for (double* x : {&m.youngs_modulus, &m.shear_modulus, &m.poisson_ratio, &m.density}) in.get(*x);
+    }
+    in.get(params_);
+    in.get(count_);
+  }
 
  private:
   void set_effective_moduli(int a, int b, PairParams& p) const;

@@ -18,11 +18,18 @@ namespace sigran {
 struct Wall;
 
 // Sets a wall's velocity once per step from its state (measured force, position, time).
+class BinaryWriter;
+class BinaryReader;
+
 class WallController {
  public:
   virtual ~WallController() = default;
   virtual Vec3 velocity(const Wall& wall, double time, double dt) = 0;
+  // Checkpoints: a kind tag and the whole state (settings and memory), read back by load_controller.
+  // A controller without save() cannot be checkpointed (std::logic_error).
+  virtual void save(BinaryWriter& out) const;
 };
+std::shared_ptr<WallController> load_controller(BinaryReader& in);
 
 // Velocity-limited proportional-integral force servo along the wall normal: it drives the force that
 // particles exert on the wall along -n towards `target_force` (N), with speed gain (m/s per N), an
@@ -39,6 +46,7 @@ class ForceServo final : public WallController {
         filter_weight_(1.0 / std::max(1.0, filter_steps)),
         integral_time_(integral_time) {}
   Vec3 velocity(const Wall& wall, double time, double dt) override;
+  void save(BinaryWriter& out) const override;
   double target_force() const { return target_force_; }
   double filtered_load() const { return filtered_load_; }
 
@@ -47,6 +55,7 @@ class ForceServo final : public WallController {
   double filtered_load_ = 0.0;
   double integral_ = 0.0;  // N s, of the force error
   bool started_ = false;
+  friend std::shared_ptr<WallController> load_controller(BinaryReader& in);
 };
 
 // The seed paper's servo (its eq. 7): per step the wall advances by 1e-3 d_min (S_r - S_t) / S_r along
@@ -58,6 +67,7 @@ class PaperServo final : public WallController {
   PaperServo(double target_stress, double area, double d_min, double max_speed = 0.0)
       : target_stress_(target_stress), area_(area), d_min_(d_min), max_speed_(max_speed) {}
   Vec3 velocity(const Wall& wall, double time, double dt) override;
+  void save(BinaryWriter& out) const override;
   double target_stress() const { return target_stress_; }
 
  private:

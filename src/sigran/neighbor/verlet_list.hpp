@@ -39,6 +39,32 @@ class NeighborList {
   std::vector<WallList> walls;
   std::size_t builds = 0;
 
+  // Checkpoints (binary_io.hpp): the lists and their contact history; the cell grid is scratch.
+  template <class Writer>
+  void save(Writer& out) const {
+    out.put(pairs.offsets);
+    out.put(pairs.neighbors);
+    out.put(pairs.history);
+    out.template put<std::uint64_t>(walls.size());
+    for (const WallList& w : walls) {
+      out.put(w.particles);
+      out.put(w.history);
+    }
+    out.template put<std::uint64_t>(builds);
+  }
+  template <class Reader>
+  void load(Reader& in) {
+    in.get(pairs.offsets);
+    in.get(pairs.neighbors);
+    in.get(pairs.history);
+    walls.resize(in.template get<std::uint64_t>());
+    for (WallList& w : walls) {
+      in.get(w.particles);
+      in.get(w.history);
+    }
+    builds = in.template get<std::uint64_t>();
+  }
+
  private:
   // Cell grid scratch, kept between builds so that a rebuild allocates nothing once warm.
   std::vector<int32_t> cell_start_, cell_particles_, cell_of_;

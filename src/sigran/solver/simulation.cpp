@@ -417,4 +417,130 @@ std::size_t Simulation::lost_particles() const {
   return lost;
 }
 
+namespace {
+constexpr std::uint64_t kSimulationTag = 0x53494752414e5331ull;  // "SIGRANS1": the layout below, version 1
+
+void put_wall(BinaryWriter& out, const Wall& w) {
+  out.put(w.name);
+  for (const Vec3& v : {w.center, w.u, w.v, w.n, w.velocity, w.force_from_particles, w.torque_from_particles,
+                        w.displacement})
+    out.put(v);
+  for (double x : {w.half_u, w.half_v, w.thickness, w.work}) out.put(x);
+  out.put<std::int32_t>(w.material);
+  out.put<std::int32_t>(static_cast<std::int32_t>(w.motion));
+  out.put<std::uint8_t>(w.controller ? 1 : 0);
+  if (w.controller) w.controller->save(out);
+}
+
+Wall get_wall(BinaryReader& in) {
+  Wall w;
+  in.get(w.name);
+  for (Vec3* v : {&w.center, &w.u, &w.v, &w.n, &w.velocity, &w.force_from_particles, &w.torque_from_particles,
+                  &w.displacement})
+    in.get(*v);
+  for (double* x : {&w.half_u, &w.half_v, &w.thickness, &w.work}) in.get(*x);
+  w.material = in.get<std::int32_t>();
+  const auto motion = in.get<std::int32_t>();
+  if (motion < 0 || motion > static_cast<std::int32_t>(WallMotion::Controlled)) in.fail("bad wall motion");
+  w.motion = static_cast<WallMotion>(motion);
+  if (in.get<std::uint8_t>() != 0) w.controller = load_controller(in);
+  return w;
+}
+}  // namespace
+
+void Simulation::save(BinaryWriter& out) const {
+  out.put(kSimulationTag);
+  pairs.save(out);
+  const Particles& p = particles;
+  out.put(p.position);
+  out.put(p.velocity);
+  out.put(p.angular_velocity);
+  out.put(p.force);
+  out.put(p.torque);
+  out.put(p.rotation);
+  out.put(p.dissipated_sliding);
+  out.put(p.dissipated_rolling);
+  out.put(p.radius);
+  out.put(p.mass);
+  out.put(p.inv_mass);
+  out.put(p.inv_inertia);
+  out.put(p.material);
+  out.put<std::uint64_t>(walls.size());
+  for (const Wall& w : walls) put_wall(out, w);
+  out.put(domain);
+  out.put(gravity);
+  for (double x : {time_step, time_step_fraction, skin, time_, rayleigh_dt_}) out.put(x);
+  lists_.save(out);
+  out.put(position_at_build_);
+  out.put(wall_position_at_build_);
+  out.put(wall_force_previous_);
+  out.put(books_);
+  out.put(initial_energy_);
+  out.put<std::uint64_t>(step_count_);
+  out.put<std::uint64_t>(list_builds_);
+  out.put<std::uint64_t>(contacts_);
+  out.put<std::uint8_t>(initialised_ ? 1 : 0);
+  out.put<std::uint8_t>(automatic_time_step_ ? 1 : 0);
+  out.put<std::int32_t>(team_);
+  out.put(kSimulationTag);
+}
+
+void Simulation::load(BinaryReader& in) {
+  if (in.get<std::uint64_t>() != kSimulationTag) in.fail("not a SiGran simulation state (or another version)");
+  pairs.load(in);
+  Particles& p = particles;
+  in.get(p.position);
+  in.get(p.velocity);
+  in.get(p.angular_velocity);
+  in.get(p.force);
+  in.get(p.torque);
+  in.get(p.rotation);
+  in.get(p.dissipated_sliding);
+  in.get(p.dissipated_rolling);
+  in.get(p.radius);
+  in.get(p.mass);
+  in.get(p.inv_mass);
+  in.get(p.inv_inertia);
+  in.get(p.material);
+  const std::size_t n = p.size();
+  for (std::size_t size : {p.position.size(), p.velocity.size(), p.angular_velocity.size(), p.force.size(),
+                           p.torque.size(), p.rotation.size(), p.dissipated_sliding.size(),
+                           p.dissipated_rolling.size(), p.mass.size(), p.inv_mass.size(), p.inv_inertia.size(),
+                           p.material.size()})
+    if (size != n) in.fail("particle arrays of different lengths");
+  walls.clear();
+  const auto wall_count = in.get<std::uint64_t>();
+  for (std::uint64_t w = 0; w < wall_count; ++w) walls.push_back(get_wall(in));
+  in.get(domain);
+  in.get(gravity);
+  for (double* x : {&time_step, &time_step_fraction, &skin, &time_, &rayleigh_dt_}) in.get(*x);
+  lists_.load(in);
+  in.get(position_at_build_);
+  in.get(wall_position_at_build_);
+  in.get(wall_force_previous_);
+  in.get(books_);
+  in.get(initial_energy_);
+  step_count_ = in.get<std::uint64_t>();
+  list_builds_ = in.get<std::uint64_t>();
+  contacts_ = in.get<std::uint64_t>();
+  initialised_ = in.get<std::uint8_t>() != 0;
+  automatic_time_step_ = in.get<std::uint8_t>() != 0;
+  team_ = in.get<std::int32_t>();
+  if (team_ < 1 || team_ > 4096) in.fail("bad thread count");
+  if (in.get<std::uint64_t>() != kSimulationTag) in.fail("state does not end where it should");
+  if (lists_.pairs.offsets.size() != (initialised_ ? n + 1 : lists_.pairs.offsets.size()) ||
+      lists_.walls.size() != (initialised_ ? walls.size() : lists_.walls.size()))
+    in.fail("neighbour lists do not match the particles and walls");
+  // Scratch of the force evaluation: per-thread buffers, zeroed at every step.
+  buffers_.assign(static_cast<std::size_t>(team_), ThreadBuffers{});
+  for (auto& b : buffers_) {
+    b.force.assign(n, {});
+    b.torque.assign(n, {});
+    b.sliding.assign(n, 0.0);
+    b.rolling.assign(n, 0.0);
+    b.wall_force.assign(walls.size(), {});
+    b.wall_torque.assign(walls.size(), {});
+  }
+}
+
 }  // namespace sigran

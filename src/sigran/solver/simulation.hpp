@@ -15,6 +15,7 @@
 #include "sigran/core/particles.hpp"
 #include "sigran/energy/energy.hpp"
 #include "sigran/geometry/wall.hpp"
+#include "sigran/io/binary_io.hpp"
 #include "sigran/neighbor/verlet_list.hpp"
 
 namespace sigran {
@@ -63,6 +64,14 @@ class Simulation {
   // step; a fixed one above it is refused.
   // shear_modulus 0: from E and nu.
   void set_youngs_modulus(int material, double youngs_modulus, double shear_modulus = 0.0);
+
+  // Checkpoints: the whole model and state, bit for bit (materials, particles, walls with their
+  // controllers, neighbour lists with contact history, books, clocks, the OpenMP team size). After
+  // load() the next step() does exactly what the saved simulation's next step would have done, when the
+  // process runs the same build; the team size is restored, so any --threads gives the same bytes.
+  void save(BinaryWriter& out) const;
+  void load(BinaryReader& in);
+  int team() const { return team_; }
 
  private:
   // One per OpenMP thread, each on its own cache lines: a thread writes only its own buffer in the
