@@ -11,6 +11,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(SIGRAN_WERROR "Treat warnings as errors" OFF)
 option(SIGRAN_BUILD_TESTS "Build the test suite" ON)
 option(SIGRAN_BUILD_BENCH "Build the benchmarks" ON)
+# libFuzzer target for the configuration readers (tests/fuzz, scripts/run-fuzz.sh): Clang only; it also
+# compiles the library with the address and undefined-behaviour sanitizers. CMake preset "fuzz".
+option(SIGRAN_FUZZ "Build the fuzz target tests/fuzz (Clang; sanitizes the library)" OFF)
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(fmt REQUIRED)
@@ -41,4 +44,10 @@ if(SIGRAN_BUILD_TESTS)
 endif()
 if(SIGRAN_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(SIGRAN_FUZZ)  # see the option above
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SIGRAN_FUZZ needs Clang (libFuzzer); configure with the preset \"fuzz\" (clang++-14)")
+  endif()
+  add_subdirectory(tests/fuzz)
 endif()

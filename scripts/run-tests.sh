@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The test command of the README: installs missing Debian packages (as root), builds with warnings as
-# errors (CMake preset "ci") and runs the whole suite with CTest, two tests at a time.
+# errors (CMake preset "ci") and runs the whole suite with CTest, two tests at a time; then the unit tests
+# under the sanitizers (scripts/run-sanitizers.sh) and 60 s of fuzzing the configuration readers
+# (scripts/run-fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
@@ -8,3 +10,9 @@ jobs=$(nproc)
 cmake --preset ci >/dev/null
 cmake --build --preset ci -j "$jobs"
 ctest --preset ci -j "$jobs"
+# Then the unit tests under the address and undefined-behaviour sanitizers (preset asan), and a minute of
+# fuzzing the configuration readers (preset fuzz, clang; skipped where libFuzzer is missing).
+echo "run-tests: scripts/run-sanitizers.sh"
+scripts/run-sanitizers.sh
+echo "run-tests: scripts/run-fuzz.sh 60"
+scripts/run-fuzz.sh 60

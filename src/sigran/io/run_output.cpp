@@ -4,8 +4,12 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <optional>
 #include <stdexcept>
 #include <system_error>
+#include <utility>
+
+#include "sigran/solver/guards.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -215,7 +219,17 @@ RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress) {
   const std::uint64_t series_every = every(sc.output.interval);
   const std::uint64_t trajectory_every = every(sc.output.trajectory_interval);
   const std::uint64_t first = sim.step_count();
+  // Guards (solver/guards.hpp), checked every `interval` steps and before every series row, so that no
+  // row the guards would refuse is written; a trip throws GuardError and leaves the flushed .part files.
+  const GuardLimits guard = resolve_guard_limits(sim, GuardLimits{});
+  auto check = [&] {
+    if (std::optional<GuardTrip> trip = check_guards(sim, guard)) {
+      out.flush();
+      throw GuardError(std::move(*trip));
+    }
+  };
 
+  check();
   out.write_series(sim);
   out.write_trajectory(sim);
   const auto start = Progress::Clock::now();
@@ -223,6 +237,7 @@ RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress) {
   if (progress) progress->start(start);
   for (std::uint64_t s = 1; s <= total; ++s) {
     sim.step();
+    if (s % guard.interval == 0 || s % series_every == 0 || s == total) check();
     if (s % series_every == 0 || s == total) out.write_series(sim);
     if (s % trajectory_every == 0 || s == total) out.write_trajectory(sim);
     if (s % Progress::check_every == 0) {

@@ -7,6 +7,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <utility>
+
+#include "sigran/contact/hertz_normal.hpp"
 
 namespace sigran {
 
@@ -108,7 +111,25 @@ std::string time_step_text(const Simulation& sim) {
                      time_step_ratio(sim));
 }
 
-std::string servo_text(const Wall& w) {
+// Beyond the Rayleigh step the stiffness must have been raised behind the step (the Simulation refuses a
+// fixed step above it); below it, the step is too coarse for the stiffness at the speeds of the run.
+std::string time_step_advice(const Simulation& sim, const std::string& detail = "") {
+  if (time_step_ratio(sim) > 1.0)
+    return time_step_text(sim) +
+           " exceeds the Rayleigh step: the stiffness was raised without the time step following it; "
+           "lower the time step";
+  return time_step_text(sim) + " or the stiffness is too large for the speeds" + detail +
+         "; lower simulation.time_step_fraction";
+}
+
+// `touching`: the wall presses on particles (a servo that overshoots its target), else it is still on its
+// approach (where the speed is gain x the whole target).
+std::string servo_text(const Wall& w, bool touching) {
+  if (dynamic_cast<const ForceServo*>(w.controller.get()) && !touching)
+    return fmt::format(
+        "the force servo of wall '{}' sets its speed to gain x force error, and the gain is far too high for "
+        "the approach to the sample (or max_speed too large); lower the gain or cap max_speed",
+        w.name);
   if (dynamic_cast<const ForceServo*>(w.controller.get()))
     return fmt::format(
         "the force servo of wall '{}' is unstable: its gain is too high for the sample's stiffness "
@@ -134,16 +155,11 @@ const Wall* fastest_controlled_wall(const Simulation& sim) {
 // Divergence: a wall's servo if one runs away, else the time step against the stiffness.
 std::string divergence_cause(const Simulation& sim, double limit) {
   const Wall* servo = fastest_controlled_wall(sim);
-  if (servo && !(norm(servo->velocity) <= limit)) return servo_text(*servo);
+  if (servo && !(norm(servo->velocity) <= limit)) return servo_text(*servo, true);
   if (sim.step_count() == 0)
     return "the set-up holds a non-finite value (a position, velocity or material constant given as "
            "nan or inf)";
-  if (time_step_ratio(sim) > 1.0)
-    return time_step_text(sim) +
-           " exceeds the Rayleigh step: the stiffness was raised without the time step following; "
-           "lower the time step";
-  return "the integration diverged: " + time_step_text(sim) +
-         " is too large for the contact stiffness at these speeds; lower simulation.time_step_fraction";
+  return "the integration diverged: " + time_step_advice(sim);
 }
 
 GuardTrip non_finite_trip(const Simulation& sim, const Scan& s, double limit) {
@@ -168,7 +184,7 @@ GuardTrip non_finite_trip(const Simulation& sim, const Scan& s, double limit) {
   const Wall& w = sim.walls[static_cast<std::size_t>(s.non_finite_wall)];
   t.wall = w.name;
   const char* what = !finite(w.center) ? "position" : !finite(w.velocity) ? "velocity" : "force";
-  std::string cause = w.motion == WallMotion::Controlled ? servo_text(w)
+  std::string cause = w.motion == WallMotion::Controlled ? servo_text(w, true)
                       : w.motion == WallMotion::Velocity && !finite(w.velocity)
                           ? "its prescribed velocity is not finite"
                           : divergence_cause(sim, limit);
@@ -194,7 +210,8 @@ GuardTrip wall_speed_trip(const Simulation& sim, const Scan& s, double limit) {
   t.message = fmt::format(
       "guard: wall '{}' (servo-controlled) moves at {:.3g} m/s, above the limit {:.3g} m/s, {}{}: {}",
       wall.name, s.fast_wall_speed, limit, where(sim),
-      t.particles.empty() ? "" : ", pressing on " + particle_list(t.particles), servo_text(wall));
+      t.particles.empty() ? "" : ", pressing on " + particle_list(t.particles),
+      servo_text(wall, !t.particles.empty()));
   return t;
 }
 
@@ -212,23 +229,38 @@ GuardTrip overlap_trip(const Simulation& sim, const Scan& s, const GuardLimits& 
   const Wall* wall = o.j < 0 ? &sim.walls[static_cast<std::size_t>(o.wall)] : nullptr;
   std::string what;
   Vec3 v_rel, normal;
-  double r_min = p.radius[o.i];
+  double r_min = p.radius[o.i], r_eff = p.radius[o.i], m_eff = p.mass[o.i], overlap = 0.0;
+  double fastest = 0.0;  // the fastest particle, m/s
+  for (const Vec3& v : p.velocity) fastest = std::max(fastest, norm(v));
+  double closing_max = 2.0 * fastest;  // the highest closing speed the run's particles can bring
+  const PairParams* pp = nullptr;
   if (wall) {
     t.wall = wall->name;
     what = fmt::format("between particle {} and wall '{}'", o.i, wall->name);
-    double overlap = 0.0;
     wall_contact(*wall, p.position[o.i], p.radius[o.i], 0.0, normal, overlap);
     v_rel = p.velocity[o.i] - wall->velocity;
+    closing_max = fastest + norm(wall->velocity);
+    pp = &sim.pairs(p.material[o.i], wall->material);
   } else {
     what = fmt::format("between particles {} and {}", o.i, o.j);
     const Vec3 d = sim.domain.minimum_image(p.position[o.i] - p.position[o.j]);
-    normal = (1.0 / norm(d)) * d;
+    const double dist = norm(d);
+    normal = (1.0 / dist) * d;
+    overlap = p.radius[o.i] + p.radius[o.j] - dist;
     v_rel = p.velocity[o.i] - p.velocity[o.j];
     r_min = std::min(r_min, p.radius[o.j]);
+    r_eff = p.radius[o.i] * p.radius[o.j] / (p.radius[o.i] + p.radius[o.j]);
+    m_eff = p.mass[o.i] * p.mass[o.j] / (p.mass[o.i] + p.mass[o.j]);
+    pp = &sim.pairs(p.material[o.i], p.material[o.j]);
   }
   // How far the contact closes in one step, against the radius: a step that closes a good part of the
   // allowed overlap enters the contact too deep for the force to act in time.
   const double closing = std::max(0.0, -dot(v_rel, normal)) * sim.time_step / r_min;
+  // The impact speed whose kinetic energy this overlap stores (2/5 K dn^(5/2) = m* v^2 / 2): within reach
+  // of the run's speeds, the overlap is the impact's, not a static load's.
+  const double impact_speed = std::sqrt(
+      2.0 * hertz::elastic_energy(hertz::stiffness_coefficient(pp->effective_youngs, r_eff), overlap) /
+      m_eff);
   std::string cause;
   if (sim.step_count() == 0) {
     cause = wall ? "the particle was placed overlapping the wall; place it clear (check the positions "
@@ -236,12 +268,18 @@ GuardTrip overlap_trip(const Simulation& sim, const Scan& s, const GuardLimits& 
                  : "the particles were placed overlapping; place them apart (check the positions or "
                    "the generator)";
   } else if (wall && wall->motion == WallMotion::Controlled) {
-    cause = servo_text(*wall);
+    cause = servo_text(*wall, true);
   } else if (time_step_ratio(sim) >= 0.5 || closing >= 0.25 * limits.max_overlap_fraction) {
+    cause = time_step_advice(
+        sim, closing >= 0.005
+                 ? fmt::format(" (the contact closes {:.2g} % of the radius per step)", 100.0 * closing)
+                 : "");
+  } else if (closing_max >= 0.5 * impact_speed) {
     cause = fmt::format(
-        "{} or the stiffness is too large for the speeds (the contact closes {:.2g} % of the radius "
-        "per step); lower simulation.time_step_fraction",
-        time_step_text(sim), 100.0 * closing);
+        "the impacts are too fast for the stiffness: this overlap stores the energy of a {:.3g} m/s impact "
+        "and the particles close at up to {:.3g} m/s (Hertz holds to overlaps of a few per cent); lower the "
+        "speeds, or raise youngs_modulus if it was softened",
+        impact_speed, closing_max);
   } else if (wall && wall->motion == WallMotion::Velocity && norm(wall->velocity) > 0.0) {
     cause = fmt::format(
         "wall '{}' moves at {:.3g} m/s into particles that cannot give way; lower its speed or the load",
@@ -267,8 +305,7 @@ GuardTrip speed_trip(const Simulation& sim, const Scan& s, const GuardLimits& li
   for (std::size_t k = 0; k < s.fast.named; ++k) add_unique(t.particles, s.fast.first[k]);
   std::string cause;
   if (time_step_ratio(sim) >= 0.5)
-    cause = "energy is being created: " + time_step_text(sim) +
-            " is too large for the stiffness at these speeds; lower simulation.time_step_fraction";
+    cause = "energy is being created: " + time_step_advice(sim);
   else
     cause =
         "energy is being created or put in: an overlap released (particles placed overlapping), "
@@ -290,15 +327,24 @@ GuardTrip outside_trip(const Simulation& sim, const Scan& s) {
   const Vec3 x = sim.particles.position[i];
   // Per step, how far the particle moves against its radius: beyond about one radius it can cross a wall
   // between two steps without ever being pushed back.
-  const double per_step = norm(sim.particles.velocity[i]) * sim.time_step / sim.particles.radius[i];
-  const std::string cause =
-      per_step > 0.5
-          ? fmt::format(
-                "it moves {:.0f} % of its radius per step and tunnelled through a wall: lower the time step, "
-                "or find what made it this fast",
-                100.0 * per_step)
-          : "it left through an open side: a gap between the walls, a wall too small or too thin, "
-            "or a domain smaller than the box; close the box or enlarge the domain";
+  const double speed = norm(sim.particles.velocity[i]);
+  const double per_step = speed * sim.time_step / sim.particles.radius[i];
+  std::string cause;
+  if (sim.walls.empty())
+    cause = fmt::format(
+        "no wall holds it in (it moves at {:.3g} m/s): enlarge the domain, close it with walls or make the "
+        "axis periodic",
+        speed);
+  else if (per_step > 0.5)
+    cause = fmt::format(
+        "it moves {:.0f} % of its radius per step and may have tunnelled through a wall: lower the time "
+        "step, "
+        "or find what made it this fast",
+        100.0 * per_step);
+  else
+    cause =
+        "it left through an open side: a gap between the walls, a wall too small or too thin, or a domain "
+        "smaller than the box; close the box or enlarge the domain";
   t.message = fmt::format(
       "guard: {} outside the domain (at [{:.4g}, {:.4g}, {:.4g}] m){} {}: {}", particle_list(t.particles),
       x.x, x.y, x.z, s.outside.count > s.outside.named ? fmt::format(" ({} in all)", s.outside.count) : "",
@@ -355,8 +401,13 @@ std::optional<GuardTrip> check_guards(const Simulation& sim, const GuardLimits& 
       s.fast_wall_speed = speed;
     }
   }
-  if (s.non_finite.count > 0 || s.non_finite_wall >= 0) return non_finite_trip(sim, s, limit);
-  if (s.fast_wall >= 0) return wall_speed_trip(sim, s, limit);
+  auto stamped = [&sim](GuardTrip t) {
+    t.time = sim.time();
+    t.step = sim.step_count();
+    return std::optional<GuardTrip>(std::move(t));
+  };
+  if (s.non_finite.count > 0 || s.non_finite_wall >= 0) return stamped(non_finite_trip(sim, s, limit));
+  if (s.fast_wall >= 0) return stamped(wall_speed_trip(sim, s, limit));
 
   // Overlaps of the listed contacts (the lists hold every touching pair while the skin lasts).
   const NeighborList& lists = sim.neighbors();
@@ -387,9 +438,9 @@ std::optional<GuardTrip> check_guards(const Simulation& sim, const GuardLimits& 
       const double fraction = overlap / p.radius[i];
       if (fraction > max_fraction) s.add_overlap({i, -1, static_cast<int>(w), fraction});
     }
-  if (s.overlap_count > 0) return overlap_trip(sim, s, limits);
-  if (s.fast.count > 0) return speed_trip(sim, s, limits, limit);
-  if (s.outside.count > 0) return outside_trip(sim, s);
+  if (s.overlap_count > 0) return stamped(overlap_trip(sim, s, limits));
+  if (s.fast.count > 0) return stamped(speed_trip(sim, s, limits, limit));
+  if (s.outside.count > 0) return stamped(outside_trip(sim, s));
   return std::nullopt;
 }
 
