@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -103,9 +104,16 @@ int run(const std::string& file, std::vector<std::string> overrides, const std::
   return 0;
 }
 
-// `sigran shear FILE`: a direct shear series (src/sigran/shear/series.hpp) into a run directory.
+// SIGINT / SIGTERM during a series: the step in progress finishes, a checkpoint is written, the run
+// stops with a message saying how to resume (exit 128 + the signal, as a shell reports it).
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
+
+// `sigran shear FILE` (or `sigran resume DIR`, which reads DIR/config.toml): a direct shear series
+// (src/sigran/shear/series.hpp) into a run directory.
 int shear(const std::string& file, std::vector<std::string> overrides, const std::string& out_dir, bool force,
-          int threads, bool quiet, bool dry_run, const std::string& program) {
+          int threads, bool quiet, bool dry_run, const std::string& program, bool resume = false,
+          double checkpoint_minutes = 10.0) {
   if (!out_dir.empty()) overrides.push_back("output.directory=" + toml_string(out_dir));
   if (threads >= 0) overrides.push_back("test.threads=" + std::to_string(threads));
   sigran::ShearSeriesConfig cfg;
@@ -128,6 +136,11 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
   req.resolved_config = resolved.str();
   req.force = force;
   req.quiet = quiet;
+  req.resume = resume;
+  req.checkpoint_interval_s = 60.0 * checkpoint_minutes;
+  req.stop_requested = [] { return g_stop_signal != 0; };
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
   // The plotting script ships beside the program's source tree: <repo>/scripts, the binary in <repo>/build/*.
   const std::filesystem::path exe = std::filesystem::absolute(program);
   for (std::filesystem::path dir = exe.parent_path(); !dir.empty() && dir != dir.parent_path(); dir = dir.parent_path())
@@ -150,6 +163,10 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
     if (dry_run) return 0;
     const sigran::SeriesOutcome out = sigran::run_series(req, std::cout);
     (void)out;
+  } catch (const sigran::Interrupted& e) {
+    std::fputc('\n', stderr);
+    fmt::print(stderr, "sigran: {}; continue with: sigran resume {}\n", e.what(), req.directory.string());
+    return 128 + (g_stop_signal != 0 ? static_cast<int>(g_stop_signal) : SIGINT);
   } catch (const std::invalid_argument& e) {
     error_line(e.what());
     return 2;
@@ -181,6 +198,7 @@ int main(int argc, char** argv) {
 
   CLI::App* shear_cmd = app.add_subcommand("shear", "run a direct shear test series into a run directory");
   bool dry_run = false;
+  double checkpoint_minutes = 10.0;
   shear_cmd->add_option("FILE", file, "direct shear configuration (TOML; see examples/README.md)")->required();
   shear_cmd->add_option("--set", sets, "override a key: key.path=value, value in TOML (repeatable)")
       ->allow_extra_args(false);
@@ -189,6 +207,22 @@ int main(int argc, char** argv) {
   shear_cmd->add_option("--threads", threads, "OpenMP threads (0: OpenMP's default)")->check(CLI::Range(0, 4096));
   shear_cmd->add_flag("--quiet,-q", quiet, "no progress lines on stderr");
   shear_cmd->add_flag("--dry-run", dry_run, "check the configuration, print the size and the estimate, run nothing");
+
+  shear_cmd->add_option("--checkpoint-minutes", checkpoint_minutes,
+                        "wall-clock minutes between checkpoints of a test in progress (default 10)")
+      ->check(CLI::PositiveNumber);
+
+  CLI::App* resume_cmd =
+      app.add_subcommand("resume", "continue a stopped direct shear series from its last checkpoint");
+  std::string resume_dir;
+  resume_cmd->add_option("DIR", resume_dir, "the series' run directory (holds config.toml and checkpoint/)")
+      ->required();
+  resume_cmd->add_option("--threads", threads, "OpenMP threads for tests not yet started (a test in progress keeps "
+                                               "its own, for the same bytes)")
+      ->check(CLI::Range(0, 4096));
+  resume_cmd->add_flag("--quiet,-q", quiet, "no progress lines on stderr");
+  resume_cmd->add_option("--checkpoint-minutes", checkpoint_minutes, "wall-clock minutes between checkpoints")
+      ->check(CLI::PositiveNumber);
 
   try {
     app.parse(argc, argv);
@@ -201,6 +235,14 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (*run_cmd) return run(file, sets, out_dir, force, threads, quiet);
-  if (*shear_cmd) return shear(file, sets, out_dir, force, threads, quiet, dry_run, argv[0]);
+  if (*shear_cmd) return shear(file, sets, out_dir, force, threads, quiet, dry_run, argv[0], false, checkpoint_minutes);
+  if (*resume_cmd) {
+    const std::filesystem::path config = std::filesystem::path(resume_dir) / "config.toml";
+    if (!std::filesystem::exists(config)) {
+      error_line(config.string() + ": missing: " + resume_dir + " is not a direct shear run directory");
+      return 2;
+    }
+    return shear(config.string(), {}, resume_dir, false, threads, quiet, false, argv[0], true, checkpoint_minutes);
+  }
   return 2;
 }

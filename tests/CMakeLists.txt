@@ -112,3 +112,12 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
   set_tests_properties(micro.run_files_agree_with_the_run
                        PROPERTIES FIXTURES_REQUIRED micro_run SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()
+
+# Stop and resume through the program: SIGTERM in the second test of a small series, then SIGKILL while
+# checkpoints are written every 0.1 s; both resumed series equal the uninterrupted one byte for byte.
+if(EXISTS ${SIGRAN_PLOT_PYTHON})
+  add_test(NAME cli.shear_stop_and_resume_same_bytes
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_resume.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/resume)
+  set_tests_properties(cli.shear_stop_and_resume_same_bytes PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+endif()

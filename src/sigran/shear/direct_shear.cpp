@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "sigran/core/generate.hpp"
+#include "sigran/io/checkpoint.hpp"
 #include "sigran/geometry/box.hpp"
 #include "sigran/measure/packing.hpp"
 #include "sigran/prepare/settle.hpp"
@@ -227,8 +228,297 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
   return sim;
 }
 
+namespace {
+
+// Everything the consolidation and shearing loops carry from one step to the next: with the simulation,
+// the whole of a test in progress (what a checkpoint holds).
+struct TestState {
+  int stage = 0;  // 0 consolidation, 1 shearing
+  std::uint64_t platen_index = 0;
+  double t_start = 0.0;  // s, start of the consolidation
+  int good_windows = 0;
+  bool restored = false;  // the shearing friction is in place
+  EnergyReport start;     // at the start of shearing
+  double z0 = 0, x0 = 0, solids = 0, next_record = 0, next_frame = 0, error_sum = 0, t_shear = 0;
+  std::uint64_t error_count = 0;
+  FrameBaseline frame_base;
+  ShearReport out;
+};
+
+constexpr std::uint64_t kTestTag = 0x53494752414e5454ull;  // "SIGRANTT"
+
+void put_frame(BinaryWriter& w, const MicroFrame& f) {
+  w.put<std::int8_t>(static_cast<std::int8_t>(f.state));
+  for (double x : {f.time, f.shear_displacement, f.length, f.width, f.lower_height}) w.put(x);
+  w.put<std::uint8_t>(f.periodic_width ? 1 : 0);
+  for (const auto* v : {&f.position, &f.velocity, &f.angular_velocity, &f.rotation, &f.mean_velocity,
+                        &f.mean_angular_velocity})
+    w.put(*v);
+  for (const auto* v : {&f.radius, &f.mass, &f.dissipated_sliding, &f.dissipated_rolling, &f.sliding_rate,
+                        &f.rotational_energy})
+    w.put(*v);
+  w.put(f.coordination);
+  w.put(f.contacts);
+  w.put<std::uint64_t>(f.walls.size());
+  for (const WallRecord& r : f.walls) {
+    w.put(r.name);
+    for (const Vec3& v : {r.center, r.u, r.v, r.n}) w.put(v);
+    for (double x : {r.half_u, r.half_v, r.thickness}) w.put(x);
+  }
+}
+
+MicroFrame get_frame(BinaryReader& in) {
+  MicroFrame f;
+  f.state = static_cast<char>(in.get<std::int8_t>());
+  for (double* x : {&f.time, &f.shear_displacement, &f.length, &f.width, &f.lower_height}) in.get(*x);
+  f.periodic_width = in.get<std::uint8_t>() != 0;
+  for (auto* v : {&f.position, &f.velocity, &f.angular_velocity, &f.rotation, &f.mean_velocity,
+                  &f.mean_angular_velocity})
+    in.get(*v);
+  for (auto* v : {&f.radius, &f.mass, &f.dissipated_sliding, &f.dissipated_rolling, &f.sliding_rate,
+                  &f.rotational_energy})
+    in.get(*v);
+  in.get(f.coordination);
+  in.get(f.contacts);
+  f.walls.resize(in.get<std::uint64_t>());
+  for (WallRecord& r : f.walls) {
+    in.get(r.name);
+    for (Vec3* v : {&r.center, &r.u, &r.v, &r.n}) in.get(*v);
+    for (double* x : {&r.half_u, &r.half_v, &r.thickness}) in.get(*x);
+  }
+  return f;
+}
+
+std::string save_test(const Simulation& sim, const TestState& st) {
+  BinaryWriter w;
+  w.put(kTestTag);
+  sim.save(w);
+  w.put<std::int32_t>(st.stage);
+  w.put(st.platen_index);
+  w.put(st.t_start);
+  w.put<std::int32_t>(st.good_windows);
+  w.put<std::uint8_t>(st.restored ? 1 : 0);
+  w.put(st.start);
+  for (double x : {st.z0, st.x0, st.solids, st.next_record, st.next_frame, st.error_sum, st.t_shear}) w.put(x);
+  w.put(st.error_count);
+  w.put(st.frame_base.rotation);
+  w.put(st.frame_base.dissipated_sliding);
+  w.put(st.frame_base.dissipated_rolling);
+  const ShearReport& o = st.out;
+  for (double x : {o.normal_stress, o.velocity, o.inertial_number, o.mean_stress_error, o.max_stress_error, o.d50})
+    w.put(x);
+  w.put(o.consolidation);
+  w.put(o.rows);
+  w.put<std::uint64_t>(o.lost);
+  w.put<std::uint8_t>(o.truncated ? 1 : 0);
+  w.put(o.shear_steps);
+  w.put(o.shear_wall_seconds);
+  w.put<std::uint64_t>(o.frames.size());
+  for (const MicroFrame& f : o.frames) put_frame(w, f);
+  w.put(kTestTag);
+  return w.take();
+}
+
+void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
+  if (in.get<std::uint64_t>() != kTestTag) in.fail("not a direct shear test checkpoint");
+  sim.load(in);
+  st.stage = in.get<std::int32_t>();
+  in.get(st.platen_index);
+  in.get(st.t_start);
+  st.good_windows = in.get<std::int32_t>();
+  st.restored = in.get<std::uint8_t>() != 0;
+  in.get(st.start);
+  for (double* x : {&st.z0, &st.x0, &st.solids, &st.next_record, &st.next_frame, &st.error_sum, &st.t_shear})
+    in.get(*x);
+  in.get(st.error_count);
+  in.get(st.frame_base.rotation);
+  in.get(st.frame_base.dissipated_sliding);
+  in.get(st.frame_base.dissipated_rolling);
+  ShearReport& o = st.out;
+  for (double* x : {&o.normal_stress, &o.velocity, &o.inertial_number, &o.mean_stress_error, &o.max_stress_error,
+                    &o.d50})
+    in.get(*x);
+  in.get(o.consolidation);
+  in.get(o.rows);
+  o.lost = in.get<std::uint64_t>();
+  o.truncated = in.get<std::uint8_t>() != 0;
+  in.get(o.shear_steps);
+  in.get(o.shear_wall_seconds);
+  const auto frames = in.get<std::uint64_t>();
+  for (std::uint64_t k = 0; k < frames; ++k) o.frames.push_back(get_frame(in));
+  if (in.get<std::uint64_t>() != kTestTag || !in.at_end()) in.fail("test state does not end where it should");
+  if (st.stage < 0 || st.stage > 1 || st.platen_index >= sim.walls.size()) in.fail("inconsistent test state");
+}
+
+// Writes a checkpoint every interval of wall-clock time, and on a stop request (then throws Interrupted).
+class Checkpointer {
+ public:
+  explicit Checkpointer(const TestCheckpoint* c) : c_(c), last_(std::chrono::steady_clock::now()) {}
+  void poll(const Simulation& sim, const TestState& st) {
+    if (c_ == nullptr) return;
+    const bool stop = c_->stop_requested && c_->stop_requested();
+    const auto now = std::chrono::steady_clock::now();
+    if (!stop && std::chrono::duration<double>(now - last_).count() < c_->interval_seconds) return;
+    write_checkpoint(c_->file, save_test(sim, st));
+    last_ = now;
+    if (stop)
+      throw Interrupted("interrupted at t = " + std::to_string(sim.time()) + " s (step " +
+                        std::to_string(sim.step_count()) + "); checkpoint " + c_->file.string());
+  }
+
+ private:
+  const TestCheckpoint* c_;
+  std::chrono::steady_clock::time_point last_;
+};
+
+ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec& s, const StageProgress& progress,
+                          const TestCheckpoint* checkpoint) {
+  const DirectShearPlan pl = plan(s);
+  const double area = pl.area;
+  ShearReport& out = st.out;
+  const double normal_stress = out.normal_stress;
+  const std::size_t platen_index = st.platen_index;
+  auto platen_stress = [&] { return sim.walls[platen_index].force_from_particles.z / area; };
+  Checkpointer ck(checkpoint);
+
+  // Consolidation: the mean stress over a window of 2000 steps within the tolerance, twice in a row
+  // (the second window after the friction is restored to its shearing value). Checkpoints fall between
+  // windows.
+  const std::uint64_t window = 2000;
+  const double max_time = 0.5;  // s of simulated time
+  while (st.stage == 0) {
+    ck.poll(sim, st);
+    double sum = 0.0;
+    for (std::uint64_t k = 0; k < window; ++k) {
+      sim.step();
+      sum += platen_stress();
+    }
+    const double mean = sum / static_cast<double>(window);
+    out.consolidation.stress = mean;
+    out.consolidation.deviation = mean / normal_stress - 1.0;
+    report(progress, "consolidation", std::min(1.0, (sim.time() - st.t_start) / max_time), sim);
+    if (std::fabs(out.consolidation.deviation) < s.stress_tolerance) {
+      if (!st.restored) {
+        set_contacts(sim, s, s.sliding_friction);
+        st.restored = true;
+        st.good_windows = 0;
+      } else if (++st.good_windows >= 2) {
+        st.stage = 1;
+      }
+    } else {
+      st.good_windows = 0;
+    }
+    if (st.stage == 0 && sim.time() - st.t_start > max_time) {
+      throw std::runtime_error("consolidation did not hold " + std::to_string(normal_stress / 1e3) +
+                               " kPa within " + std::to_string(s.stress_tolerance * 100) + " % in " +
+                               std::to_string(max_time) + " s (mean " + std::to_string(mean / 1e3) +
+                               " kPa): check the servo settings");
+    }
+    if (st.stage == 1) {
+      out.consolidation.reached = true;
+      out.consolidation.time = sim.time() - st.t_start;
+      out.consolidation.platen_height = sim.walls[platen_index].center.z;
+      // Shearing starts: the lower half moves, the books and the frames count from here.
+      for (Wall& w : sim.walls)
+        if (is_lower(w)) {
+          w.motion = WallMotion::Velocity;
+          w.velocity = {out.velocity, 0, 0};
+        }
+      st.start = sim.energy_report();
+      st.z0 = sim.walls[platen_index].center.z;
+      st.x0 = sim.walls[0].center.x;
+      st.solids = solids_volume(sim.particles);
+      st.t_shear = sim.time();
+      if (s.micro) st.frame_base = frame_baseline(sim);
+      out.d50 = pl.d50;
+    }
+  }
+
+  // Shearing; a checkpoint may fall before any step.
+  const double frame_step = frame_interval(s);
+  const auto wall_start = std::chrono::steady_clock::now();
+  const double wall_before = out.shear_wall_seconds;
+  while (true) {
+    ck.poll(sim, st);
+    const double d = sim.walls[0].center.x - st.x0;
+    const double stress_error = std::fabs(platen_stress() / normal_stress - 1.0);
+    st.error_sum += stress_error;
+    ++st.error_count;
+    if (d > 0.02 * s.shear_displacement) out.max_stress_error = std::max(out.max_stress_error, stress_error);
+    const bool last_step = s.max_shear_steps > 0 && st.error_count - 1 >= s.max_shear_steps;
+    const bool finishing = d >= s.shear_displacement || last_step;
+    if (s.micro && (d >= st.next_frame - 1e-15 || finishing)) {
+      MicroFrame f = capture_frame(sim, st.frame_base, out.frames.empty() ? nullptr : &out.frames.back(), st.t_shear);
+      f.shear_displacement = d;
+      f.length = s.length;
+      f.width = s.width;
+      f.lower_height = s.lower_height;
+      f.periodic_width = s.periodic_width;
+      out.frames.push_back(std::move(f));
+      while (st.next_frame <= d + 1e-15) st.next_frame += frame_step;
+    }
+    if (d >= st.next_record - 1e-15 || finishing) {
+      ShearRow row;
+      row.time = sim.time() - st.t_shear;
+      row.shear_displacement = d;
+      for (const Wall& w : sim.walls) {
+        if (is_upper(w)) row.shear_force += w.force_from_particles.x;
+        if (is_lower(w)) row.shear_force_lower -= w.force_from_particles.x;
+      }
+      row.normal_force = sim.walls[platen_index].force_from_particles.z;
+      row.area_corrected = s.width * (s.length - d);
+      row.tau_nominal = row.shear_force / area;
+      row.tau_corrected = row.shear_force / row.area_corrected;
+      row.sigma_n = row.normal_force / area;
+      row.stress_ratio = row.normal_force > 0.0 ? row.shear_force / row.normal_force : 0.0;
+      const double z = sim.walls[platen_index].center.z;
+      row.vertical_displacement = z - st.z0;
+      row.solid_fraction = st.solids / (area * z);
+      row.coordination = coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, true);
+      row.energy = sim.energy_report();
+      row.energy.initial = st.start.now;
+      row.energy.books.boundary_work -= st.start.books.boundary_work;
+      row.energy.books.gravity_work -= st.start.books.gravity_work;
+      row.energy.books.sliding -= st.start.books.sliding;
+      row.energy.books.rolling -= st.start.books.rolling;
+      row.energy.books.damping -= st.start.books.damping;
+      out.rows.push_back(row);
+      st.next_record += s.record_interval;
+      // A particle outside the box is a bug of the box (the lips should hold every one).
+      const Particles& p = sim.particles;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const Vec3 x = p.position[i];
+        const bool outside = x.z < -pl.d_max || x.z > z + pl.d_max || x.x < -pl.d_max ||
+                             x.x > s.length + d + pl.d_max ||
+                             (!s.periodic_width && (x.y < -pl.d_max || x.y > s.width + pl.d_max));
+        if (outside) ++out.lost;
+      }
+      if (out.lost > 0)
+        throw std::runtime_error("direct shear: " + std::to_string(out.lost) + " particle(s) left the box at " +
+                                 std::to_string(d * 1e3) + " mm of shear displacement");
+      const std::uint64_t shear_steps = st.error_count - 1;
+      const bool step_limit = s.max_shear_steps > 0 && shear_steps >= s.max_shear_steps;
+      report(progress, "shearing", step_limit ? 1.0 : d / s.shear_displacement, sim);
+      out.shear_steps = shear_steps;
+      if (d >= s.shear_displacement) break;
+      if (step_limit) {
+        out.truncated = true;
+        break;
+      }
+    }
+    sim.step();
+    // Wall-clock time so far, so that a checkpoint carries it across a resume.
+    out.shear_wall_seconds = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  }
+  out.mean_stress_error = st.error_sum / static_cast<double>(st.error_count);
+  out.shear_wall_seconds = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return std::move(out);
+}
+
+}  // namespace
+
 ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double normal_stress,
-                             const StageProgress& progress) {
+                             const StageProgress& progress, const TestCheckpoint* checkpoint) {
   if (!(normal_stress > 0.0)) throw std::invalid_argument("normal stress must be positive");
   const DirectShearPlan pl = plan(s);
   const double t = wall_thickness(s);
@@ -262,139 +552,22 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
   sim.walls.push_back(platen);
   sim.time_step_fraction = s.time_step_fraction;  // the automatic step follows at initialise()
   sim.initialise();
-  const std::size_t platen_index = sim.walls.size() - 1;
-  auto platen_stress = [&] { return sim.walls[platen_index].force_from_particles.z / area; };
+  TestState st;
+  st.out = std::move(out);
+  st.platen_index = sim.walls.size() - 1;
+  st.t_start = sim.time();
+  st.restored = deposition_friction(s) == s.sliding_friction;
+  return continue_test(sim, st, s, progress, checkpoint);
+}
 
-  // Consolidation: the mean stress over a window of 2000 steps within the tolerance, twice in a row
-  // (the second window after the friction is restored to its shearing value).
-  const std::uint64_t window = 2000;
-  const double t_start = sim.time();
-  const double max_time = 0.5;  // s of simulated time
-  int good_windows = 0;
-  bool restored = deposition_friction(s) == s.sliding_friction;
-  while (true) {
-    double sum = 0.0;
-    for (std::uint64_t k = 0; k < window; ++k) {
-      sim.step();
-      sum += platen_stress();
-    }
-    const double mean = sum / static_cast<double>(window);
-    out.consolidation.stress = mean;
-    out.consolidation.deviation = mean / normal_stress - 1.0;
-    report(progress, "consolidation", std::min(1.0, (sim.time() - t_start) / max_time), sim);
-    if (std::fabs(out.consolidation.deviation) < s.stress_tolerance) {
-      if (!restored) {
-        set_contacts(sim, s, s.sliding_friction);
-        restored = true;
-        good_windows = 0;
-      } else if (++good_windows >= 2) {
-        break;
-      }
-    } else {
-      good_windows = 0;
-    }
-    if (sim.time() - t_start > max_time) {
-      throw std::runtime_error("consolidation did not hold " + std::to_string(normal_stress / 1e3) +
-                               " kPa within " + std::to_string(s.stress_tolerance * 100) + " % in " +
-                               std::to_string(max_time) + " s (mean " + std::to_string(mean / 1e3) +
-                               " kPa): check the servo settings");
-    }
-  }
-  out.consolidation.reached = true;
-  out.consolidation.time = sim.time() - t_start;
-  out.consolidation.platen_height = sim.walls[platen_index].center.z;
-
-  // Shearing.
-  for (Wall& w : sim.walls)
-    if (is_lower(w)) {
-      w.motion = WallMotion::Velocity;
-      w.velocity = {out.velocity, 0, 0};
-    }
-  const EnergyReport start = sim.energy_report();
-  const double z0 = sim.walls[platen_index].center.z;
-  const double x0 = sim.walls[0].center.x;
-  const double solids = solids_volume(sim.particles);
-  double next_record = 0.0;
-  const double frame_step = frame_interval(s);
-  double next_frame = 0.0;
-  const FrameBaseline frame_base = s.micro ? frame_baseline(sim) : FrameBaseline{};
-  out.d50 = pl.d50;
-  double error_sum = 0.0;
-  std::uint64_t error_count = 0;
-  const double t_shear = sim.time();
-  const auto wall_start = std::chrono::steady_clock::now();
-  while (true) {
-    const double d = sim.walls[0].center.x - x0;
-    const double stress_error = std::fabs(platen_stress() / normal_stress - 1.0);
-    error_sum += stress_error;
-    ++error_count;
-    if (d > 0.02 * s.shear_displacement) out.max_stress_error = std::max(out.max_stress_error, stress_error);
-    const bool last_step = s.max_shear_steps > 0 && error_count - 1 >= s.max_shear_steps;
-    const bool finishing = d >= s.shear_displacement || last_step;
-    if (s.micro && (d >= next_frame - 1e-15 || finishing)) {
-      MicroFrame f = capture_frame(sim, frame_base, out.frames.empty() ? nullptr : &out.frames.back(), t_shear);
-      f.shear_displacement = d;
-      f.length = s.length;
-      f.width = s.width;
-      f.lower_height = s.lower_height;
-      f.periodic_width = s.periodic_width;
-      out.frames.push_back(std::move(f));
-      while (next_frame <= d + 1e-15) next_frame += frame_step;
-    }
-    if (d >= next_record - 1e-15 || finishing) {
-      ShearRow row;
-      row.time = sim.time() - t_shear;
-      row.shear_displacement = d;
-      for (const Wall& w : sim.walls) {
-        if (is_upper(w)) row.shear_force += w.force_from_particles.x;
-        if (is_lower(w)) row.shear_force_lower -= w.force_from_particles.x;
-      }
-      row.normal_force = sim.walls[platen_index].force_from_particles.z;
-      row.area_corrected = s.width * (s.length - d);
-      row.tau_nominal = row.shear_force / area;
-      row.tau_corrected = row.shear_force / row.area_corrected;
-      row.sigma_n = row.normal_force / area;
-      row.stress_ratio = row.normal_force > 0.0 ? row.shear_force / row.normal_force : 0.0;
-      const double z = sim.walls[platen_index].center.z;
-      row.vertical_displacement = z - z0;
-      row.solid_fraction = solids / (area * z);
-      row.coordination = coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, true);
-      row.energy = sim.energy_report();
-      row.energy.initial = start.now;
-      row.energy.books.boundary_work -= start.books.boundary_work;
-      row.energy.books.gravity_work -= start.books.gravity_work;
-      row.energy.books.sliding -= start.books.sliding;
-      row.energy.books.rolling -= start.books.rolling;
-      row.energy.books.damping -= start.books.damping;
-      out.rows.push_back(row);
-      next_record += s.record_interval;
-      // A particle outside the box is a bug of the box (the lips should hold every one).
-      const Particles& p = sim.particles;
-      for (std::size_t i = 0; i < p.size(); ++i) {
-        const Vec3 x = p.position[i];
-        const bool outside = x.z < -pl.d_max || x.z > z + pl.d_max || x.x < -pl.d_max ||
-                             x.x > s.length + d + pl.d_max ||
-                             (!s.periodic_width && (x.y < -pl.d_max || x.y > s.width + pl.d_max));
-        if (outside) ++out.lost;
-      }
-      if (out.lost > 0)
-        throw std::runtime_error("direct shear: " + std::to_string(out.lost) + " particle(s) left the box at " +
-                                 std::to_string(d * 1e3) + " mm of shear displacement");
-      const std::uint64_t shear_steps = static_cast<std::uint64_t>(error_count) - 1;
-      const bool step_limit = s.max_shear_steps > 0 && shear_steps >= s.max_shear_steps;
-      report(progress, "shearing", step_limit ? 1.0 : d / s.shear_displacement, sim);
-      out.shear_steps = shear_steps;
-      if (d >= s.shear_displacement) break;
-      if (step_limit) {
-        out.truncated = true;
-        break;
-      }
-    }
-    sim.step();
-  }
-  out.mean_stress_error = error_sum / static_cast<double>(error_count);
-  out.shear_wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  return out;
+ShearReport resume_direct_shear(const std::filesystem::path& file, const DirectShearSpec& s,
+                                const StageProgress& progress, const TestCheckpoint* checkpoint) {
+  const std::string payload = read_checkpoint(file);
+  BinaryReader in(payload, "checkpoint " + file.string());
+  Simulation sim;
+  TestState st;
+  load_test(in, sim, st);
+  return continue_test(sim, st, s, progress, checkpoint);
 }
 
 std::string shear_rows_csv(const std::vector<ShearRow>& rows) {

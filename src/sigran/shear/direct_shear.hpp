@@ -5,7 +5,9 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -154,11 +156,27 @@ struct ShearReport {
   double d50 = 0.0;                 // m, of the sample (by mass), for the micro-scale measures
 };
 
+// Checkpoints of a test in progress: written atomically to `file` every interval_seconds of wall-clock
+// time (between consolidation windows, or before any shearing step), and at once when stop_requested()
+// (polled every step) returns true, after which Interrupted is thrown.
+struct TestCheckpoint {
+  std::filesystem::path file;
+  double interval_seconds = 600.0;
+  std::function<bool()> stop_requested;
+};
+struct Interrupted : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 // Installs the platen above the bed, consolidates to `normal_stress`, restores the shearing friction,
 // shears. `sim` is the prepared sample (a copy per test). Throws std::runtime_error when a particle
 // leaves the box or the consolidation fails.
 ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& spec, double normal_stress,
-                             const StageProgress& progress = {});
+                             const StageProgress& progress = {}, const TestCheckpoint* checkpoint = nullptr);
+// Continues a test from its checkpoint file; with the same spec and build, the report is the one the
+// uninterrupted test would have given (the same bytes in every recorded row and frame).
+ShearReport resume_direct_shear(const std::filesystem::path& file, const DirectShearSpec& spec,
+                                const StageProgress& progress = {}, const TestCheckpoint* checkpoint = nullptr);
 
 // The series as CSV (header + one row per record), columns named with units.
 std::string shear_rows_csv(const std::vector<ShearRow>& rows);

@@ -14,6 +14,8 @@
 #include <stdexcept>
 
 #include "sigran/io/atomic_file.hpp"
+#include "sigran/io/binary_io.hpp"
+#include "sigran/io/checkpoint.hpp"
 #include "sigran/io/progress.hpp"
 #include "sigran/micro/micro_output.hpp"
 
@@ -124,6 +126,16 @@ std::string test_json(const ShearReport& r, const ShearResult& a) {
   return os.str();
 }
 
+// A test's files are all written: its reduction goes into the marker, its checkpoint goes away.
+void mark_done(const fs::path& done, const fs::path& checkpoint, const ShearResult* result) {
+  BinaryWriter w;
+  w.put<std::uint8_t>(result != nullptr ? 1 : 0);
+  if (result != nullptr) w.put(*result);
+  write_checkpoint(done, w.take());
+  std::error_code ec;
+  fs::remove(checkpoint, ec);
+}
+
 }  // namespace
 
 SeriesEstimate estimate_series(const DirectShearSpec& spec, const std::vector<double>& stresses, double rate) {
@@ -162,20 +174,46 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
       if (kpa_label(req.normal_stresses[a]) == kpa_label(req.normal_stresses[b]))
         throw std::invalid_argument("normal stresses " + kpa_label(req.normal_stresses[a]) +
                                     " appear twice: each test needs its own directory");
-  if (fs::exists(req.directory) && !fs::is_empty(req.directory) && !req.force)
+  const fs::path checkpoints = req.directory / "checkpoint";
+  if (req.resume) {
+    if (!fs::is_directory(checkpoints))
+      throw std::invalid_argument("run directory " + req.directory.string() +
+                                  " has no checkpoint/ directory: nothing to resume");
+  } else if (fs::exists(req.directory) && !fs::is_empty(req.directory) && !req.force) {
     throw std::invalid_argument("run directory " + req.directory.string() +
-                                " exists and is not empty; choose another with --out, or --force");
-  fs::create_directories(req.directory);
+                                " exists and is not empty; choose another with --out, or --force (or sigran resume " +
+                                req.directory.string() + " to continue it)");
+  }
+  fs::create_directories(checkpoints);
   const auto t0 = Clock::now();
   SeriesOutcome out;
   const DirectShearSpec& spec = req.spec;
   const DirectShearPlan p = plan(spec);
-  write_file(req.directory / "config.toml", req.resolved_config);
+  if (!req.resume) write_file(req.directory / "config.toml", req.resolved_config);
 
   StageLine line(req.quiet);
-  line.set_prefix("sample: ");
-  Simulation sample = prepare_sample(spec, out.sample, std::ref(line));
-  line.end();
+  const fs::path sample_file = checkpoints / "sample.ckpt";
+  Simulation sample;
+  if (req.resume && fs::exists(sample_file)) {
+    const std::string payload = read_checkpoint(sample_file);
+    BinaryReader in(payload, "checkpoint " + sample_file.string());
+    sample.load(in);
+    in.get(out.sample);
+    log << "resuming " << req.directory.string() << " from its prepared sample (" << sample_file.string() << ")\n";
+  } else {
+    // The preparation is not checkpointed inside: a stop during it restarts it (deterministically).
+    line.set_prefix("sample: ");
+    sample = prepare_sample(spec, out.sample, [&](const std::string& stage, double fraction, const Simulation& sim) {
+      if (req.stop_requested && req.stop_requested())
+        throw Interrupted("interrupted while preparing the sample (no checkpoint yet: a resume prepares it again)");
+      line(stage, fraction, sim);
+    });
+    line.end();
+    BinaryWriter w;
+    sample.save(w);
+    w.put(out.sample);
+    write_checkpoint(sample_file, w.take());
+  }
   log << "sample: " << out.sample.count << " particles, height " << out.sample.height * 1e3 << " mm, solid fraction "
       << out.sample.solid_fraction << ", coordination " << out.sample.coordination
       << (out.sample.at_rest ? "" : " (a layer did not meet the rest criterion in time)") << std::endl;
@@ -188,7 +226,31 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
     const std::string label = kpa_label(stress);
     line.set_prefix("test " + std::to_string(k + 1) + "/" + std::to_string(req.normal_stresses.size()) + " " +
                     label + ": ");
-    ShearReport r = run_direct_shear(sample, spec, stress, std::ref(line));
+    const fs::path done_file = checkpoints / ("test_" + label + ".done");
+    const fs::path test_file = checkpoints / ("test_" + label + ".ckpt");
+    if (req.resume && fs::exists(done_file)) {
+      // Complete before the stop: its files are written; its reduction, bit for bit, is in the marker.
+      const std::string payload = read_checkpoint(done_file);
+      BinaryReader in(payload, "checkpoint " + done_file.string());
+      const bool reduced = in.get<std::uint8_t>() != 0;
+      if (reduced) {
+        out.results.push_back(in.get<ShearResult>());
+        curve_files.push_back("test_" + label + "/shear.csv");
+      }
+      log << label << ": complete before the stop (" << done_file.string() << ")\n";
+      continue;
+    }
+    TestCheckpoint ck;
+    ck.file = test_file;
+    ck.interval_seconds = req.checkpoint_interval_s;
+    ck.stop_requested = req.stop_requested;
+    ShearReport r;
+    if (req.resume && fs::exists(test_file)) {
+      log << label << ": resuming from " << test_file.string() << '\n';
+      r = resume_direct_shear(test_file, spec, std::ref(line), &ck);
+    } else {
+      r = run_direct_shear(sample, spec, stress, std::ref(line), &ck);
+    }
     line.end();
     const fs::path dir = req.directory / ("test_" + label);
     fs::create_directories(dir);
@@ -215,6 +277,7 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
       r.frames.clear();
       r.frames.shrink_to_fit();
       out.tests.push_back(std::move(r));
+      mark_done(done_file, test_file, nullptr);
       continue;
     }
     ShearCurve curve;
@@ -249,6 +312,7 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
     }
     r.frames.clear();  // the frames of a full-scale test are gigabytes: free them before the next test
     r.frames.shrink_to_fit();
+    mark_done(done_file, test_file, &a);
     curve_files.push_back("test_" + label + "/shear.csv");
     char msg[320];
     std::snprintf(msg, sizeof msg,

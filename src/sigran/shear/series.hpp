@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <iosfwd>
 #include <string>
 #include <vector>
@@ -22,6 +23,11 @@ struct SeriesRequest {
   bool force = false;
   bool quiet = false;                   // no progress line
   std::string plot_script;              // path of scripts/plot_direct_shear.py; "" = no figures
+  // Checkpoints (directory/checkpoint/): the prepared sample, and each test in progress every
+  // checkpoint_interval_s of wall-clock time; a test's results when it is complete.
+  double checkpoint_interval_s = 600.0;
+  std::function<bool()> stop_requested;  // polled every step: true writes a checkpoint, throws Interrupted
+  bool resume = false;                   // continue the series in `directory` from its checkpoints
 };
 
 struct SeriesOutcome {
