@@ -160,6 +160,14 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
                cfg.name, stresses, est.particles, est.time_step, est.shear_steps, sigran::format_duration(est.seconds),
                n_threads, n_threads == 1 ? "" : "s", req.directory.string());
     if (!cfg.description.empty()) fmt::print(stderr, "sigran: {}\n", cfg.description);
+    const double available = sigran::available_memory_bytes();
+    fmt::print(stderr, "sigran: memory: about {:.2g} GB needed, {:.3g} GB available\n", est.memory_bytes / 1e9,
+               available / 1e9);
+    if (available > 0.0 && est.memory_bytes > 0.9 * available)
+      throw std::invalid_argument(fmt::format(
+          "{}: the series needs about {:.3g} GB of memory and this machine has {:.3g} GB available: fewer "
+          "particles, or fewer micro-scale frames (a larger micro.frame_interval, or micro.enabled = false)",
+          file, est.memory_bytes / 1e9, available / 1e9));
     if (dry_run) return 0;
     const sigran::SeriesOutcome out = sigran::run_series(req, std::cout);
     (void)out;

@@ -121,3 +121,14 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
                    ${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/resume)
   set_tests_properties(cli.shear_stop_and_resume_same_bytes PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()
+
+# A series far larger than any machine's memory (1e8 beads: about 4 TB) is refused before it starts.
+add_test(NAME cli.shear_memory_refused_exits_2
+         COMMAND ${SIGRAN_CLI_CHECK}
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_paper.toml;--set;sample.count=100000000;--dry-run"
+                 -DEXPECT=2 "-DSTDERR_REGEX=sigran: error: [^\n]*needs about [0-9.e+]+ GB of memory[^\n]*\n$"
+                 ${SIGRAN_CLI_SCRIPT})
+# resume of a directory that is not a run directory: one line, exit 2.
+add_test(NAME cli.resume_missing_dir_exits_2
+         COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=resume;${CMAKE_CURRENT_BINARY_DIR}/no_such_run" -DEXPECT=2
+                 "-DSTDERR_REGEX=^sigran: error: [^\n]*config.toml: missing[^\n]*\n$" ${SIGRAN_CLI_SCRIPT})

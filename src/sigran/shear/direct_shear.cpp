@@ -11,6 +11,7 @@
 
 #include "sigran/core/generate.hpp"
 #include "sigran/io/checkpoint.hpp"
+#include "sigran/solver/guards.hpp"
 #include "sigran/geometry/box.hpp"
 #include "sigran/measure/packing.hpp"
 #include "sigran/prepare/settle.hpp"
@@ -380,6 +381,9 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   const std::size_t platen_index = st.platen_index;
   auto platen_stress = [&] { return sim.walls[platen_index].force_from_particles.z / area; };
   Checkpointer ck(checkpoint);
+  // Guards (solver/guards.hpp) every 100 steps: a blow-up stops the test with its cause, before a
+  // checkpoint could record it, so the last checkpoint is a good one.
+  GuardLimits guard_limits = resolve_guard_limits(sim, GuardLimits{});
 
   // Consolidation: the mean stress over a window of 2000 steps within the tolerance, twice in a row
   // (the second window after the friction is restored to its shearing value). Checkpoints fall between
@@ -392,6 +396,7 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
     for (std::uint64_t k = 0; k < window; ++k) {
       sim.step();
       sum += platen_stress();
+      if (k % guard_limits.interval == 0) enforce_guards(sim, guard_limits);
     }
     const double mean = sum / static_cast<double>(window);
     out.consolidation.stress = mean;
@@ -433,6 +438,7 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
       out.d50 = pl.d50;
     }
   }
+  guard_limits = resolve_guard_limits(sim, GuardLimits{});  // the lower half now moves: its speed counts
 
   // Shearing; a checkpoint may fall before any step.
   const double frame_step = frame_interval(s);
@@ -507,6 +513,7 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
       }
     }
     sim.step();
+    if (sim.step_count() % guard_limits.interval == 0) enforce_guards(sim, guard_limits);
     // Wall-clock time so far, so that a checkpoint carries it across a resume.
     out.shear_wall_seconds = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   }

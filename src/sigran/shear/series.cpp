@@ -1,6 +1,7 @@
 // Direct shear series runner (see series.hpp): preparation, tests, reduction, files, figures.
 #include "sigran/shear/series.hpp"
 
+#include <omp.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -164,7 +165,23 @@ SeriesEstimate estimate_series(const DirectShearSpec& spec, const std::vector<do
     particle_steps += (static_cast<double>(steps) + 0.04 / p.time_step) * n;  // + consolidation
   }
   e.seconds = particle_steps / rate;
+  // Per particle: the SoA store (about 200 B); half-list entries within the skin (about 8, each a 4 B index
+  // and a 56 B history, twice while a rebuild merges) with the cell grid (about 1 KB); the force buffers of
+  // each thread (64 B). Per frame: about 200 B of particle data and 3 contact records of 136 B.
+  const double per_particle = 200.0 + 1000.0 + 64.0 * std::max(1, omp_get_max_threads());
+  const double frames = spec.micro ? spec.shear_displacement / frame_interval(spec) + 2.0 : 0.0;
+  e.memory_bytes = n * (2.0 * per_particle + frames * (200.0 + 3.0 * 136.0));
   return e;
+}
+
+double available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  double kib = 0.0;
+  std::string unit;
+  while (in >> key >> kib >> unit)
+    if (key == "MemAvailable:") return kib * 1024.0;
+  return 0.0;
 }
 
 SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {

@@ -46,9 +46,15 @@ struct SeriesEstimate {
   double time_step = 0.0;
   std::uint64_t shear_steps = 0;  // all tests
   double seconds = 0.0;
+  // Peak memory, bytes: the prepared sample and the test's copy (particles, lists with contact history,
+  // per-thread buffers), and the micro-scale frames a test keeps until it ends.
+  double memory_bytes = 0.0;
 };
 SeriesEstimate estimate_series(const DirectShearSpec& spec, const std::vector<double>& normal_stresses,
                                double particle_steps_per_second);
+
+// MemAvailable of /proc/meminfo (bytes); 0 where it cannot be read.
+double available_memory_bytes();
 
 // Runs the series, printing the plan, the stages and the table to `log`. Throws std::runtime_error
 // (run-time failure) or std::invalid_argument (unusable request, e.g. the directory exists).
