@@ -132,3 +132,11 @@ add_test(NAME cli.shear_memory_refused_exits_2
 add_test(NAME cli.resume_missing_dir_exits_2
          COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=resume;${CMAKE_CURRENT_BINARY_DIR}/no_such_run" -DEXPECT=2
                  "-DSTDERR_REGEX=^sigran: error: [^\n]*config.toml: missing[^\n]*\n$" ${SIGRAN_CLI_SCRIPT})
+
+# 28 kinds of bad input to `sigran shear` / `sigran resume`: each refused in one line naming its file, key
+# or directory, and a finished run directory given as --out is left byte for byte as it was.
+if(EXISTS ${SIGRAN_PLOT_PYTHON})
+  add_test(NAME cli.bad_inputs_refused_nothing_lost
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_inputs.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/bad_inputs)
+endif()
