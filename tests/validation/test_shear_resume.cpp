@@ -62,6 +62,30 @@ TestCheckpoint stop_at(const fs::path& file, int n, int& polls) {
 
 }  // namespace
 
+TEST(ShearResume, PreparationStoppedInALayerResumesToTheSameSample) {
+  const DirectShearSpec spec = tiny_box();
+  SampleReport uninterrupted_report;
+  const Simulation uninterrupted = prepare_sample(spec, uninterrupted_report);
+  const fs::path file = fs::temp_directory_path() / "sigran_prepare_resume.ckpt";
+  fs::remove(file);
+  TestCheckpoint c;
+  c.file = file;
+  int after = 0;  // stop at the second progress poll after the first layer's checkpoint: inside layer 2
+  c.stop_requested = [&] { return fs::exists(file) && ++after == 2; };
+  SampleReport report;
+  EXPECT_THROW(prepare_sample(spec, report, {}, &c), Interrupted);
+  ASSERT_TRUE(fs::exists(file));
+  c.stop_requested = {};
+  SampleReport resumed_report;
+  const Simulation resumed = prepare_sample(spec, resumed_report, {}, &c, true);
+  BinaryWriter a, b;
+  uninterrupted.save(a);
+  resumed.save(b);
+  EXPECT_TRUE(a.bytes() == b.bytes()) << "the resumed preparation gave another sample";
+  EXPECT_EQ(resumed_report.solid_fraction, uninterrupted_report.solid_fraction);
+  fs::remove(file);
+}
+
 TEST(ShearResume, StoppedAndResumedEqualsUninterrupted) {
   const DirectShearSpec spec = tiny_box();
   SampleReport sample;

@@ -4,12 +4,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <memory>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
 
 #include "sigran/core/generate.hpp"
+#include "sigran/io/binary_io.hpp"
 #include "sigran/io/checkpoint.hpp"
 #include "sigran/solver/guards.hpp"
 #include "sigran/geometry/box.hpp"
@@ -95,6 +97,8 @@ double solids_volume(const Particles& p) {
   return v;
 }
 
+constexpr std::uint64_t kPrepareTag = 0x53494752414e5350ull;  // "SIGRANSP": a preparation checkpoint
+
 void report(const StageProgress& progress, const std::string& stage, double fraction, const Simulation& sim) {
   if (progress) progress(stage, fraction, sim);
 }
@@ -133,7 +137,8 @@ double inertial_number(const DirectShearSpec& s, double normal_stress, double ve
   return velocity / 10.0 * std::sqrt(s.grain.density / normal_stress);
 }
 
-Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const StageProgress& progress) {
+Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const StageProgress& progress,
+                          const TestCheckpoint* checkpoint, bool resume) {
   const DirectShearPlan pl = plan(s);
   const double t = wall_thickness(s);
   Simulation sim;
@@ -154,7 +159,36 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
 
   std::mt19937_64 rng(s.seed);
   std::size_t placed = 0;
-  for (int layer = 0; layer < s.layers; ++layer) {
+  int first_layer = 0;
+  // Checkpoints at layer boundaries: the bed, the placement generator's state, the count so far.
+  auto save_layers = [&](int layers_done) {
+    BinaryWriter w;
+    w.put(kPrepareTag);
+    sim.save(w);
+    std::ostringstream generator;
+    generator << rng;
+    w.put(generator.str());
+    w.put<std::uint64_t>(placed);
+    w.put<std::int32_t>(layers_done);
+    w.put<std::uint8_t>(rep.at_rest ? 1 : 0);
+    write_checkpoint(checkpoint->file, w.take());
+  };
+  if (resume && checkpoint != nullptr && std::filesystem::exists(checkpoint->file)) {
+    const std::string payload = read_checkpoint(checkpoint->file);
+    BinaryReader in(payload, "checkpoint " + checkpoint->file.string());
+    if (in.get<std::uint64_t>() != kPrepareTag) in.fail("not a sample preparation checkpoint");
+    sim.load(in);
+    std::string generator;
+    in.get(generator);
+    std::istringstream(generator) >> rng;
+    placed = in.get<std::uint64_t>();
+    first_layer = in.get<std::int32_t>();
+    rep.at_rest = in.get<std::uint8_t>() != 0;
+    if (first_layer < 0 || first_layer > s.layers || placed != sim.particles.size())
+      in.fail("inconsistent preparation state");
+  }
+  const auto stop_requested = [&] { return checkpoint != nullptr && checkpoint->stop_requested && checkpoint->stop_requested(); };
+  for (int layer = first_layer; layer < s.layers; ++layer) {
     const std::size_t want = (pl.count - placed) / static_cast<std::size_t>(s.layers - layer);
     PlacementRequest req;
     const double eps = 1e-6;
@@ -187,10 +221,14 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
     const std::string stage = "layer " + std::to_string(layer + 1) + "/" + std::to_string(s.layers);
     const double t0 = sim.time();
     const SettleResult r = settle(sim, rest, [&](const SettleResult& now) {
+      if (stop_requested())
+        throw Interrupted("interrupted in " + stage + " of the sample preparation (a resume restarts this layer" +
+                          std::string(layer > 0 ? " from the checkpoint of the previous one)" : ")"));
       report(progress, stage, std::min(1.0, (now.time - t0) / s.max_layer_time), sim);
     });
     rep.at_rest = rep.at_rest && r.at_rest;
     if (sim.lost_particles() > 0) throw std::runtime_error("sample preparation: particles left the box in " + stage);
+    if (checkpoint != nullptr) save_layers(layer + 1);
   }
   if (pour_youngs != s.grain.youngs_modulus) {
     const int stages = static_cast<int>(std::ceil(std::log(s.grain.youngs_modulus / pour_youngs) / std::log(1.3)));

@@ -116,9 +116,14 @@ struct SampleReport {
 // Progress reports: a stage name and the fraction of it done.
 using StageProgress = std::function<void(const std::string& stage, double fraction, const Simulation&)>;
 
+struct TestCheckpoint;
+
 // Builds the box and deposits the sample layer by layer; returns the simulation (at the shearing
 // stiffness, at rest, platen not yet in place) and the report. Throws std::runtime_error on failure.
-Simulation prepare_sample(const DirectShearSpec& spec, SampleReport& report, const StageProgress& progress = {});
+// With a checkpoint: one is written after every layer (checkpoint->file), a stop request during a layer
+// throws Interrupted, and `resume` continues after the last layer the file holds.
+Simulation prepare_sample(const DirectShearSpec& spec, SampleReport& report, const StageProgress& progress = {},
+                          const TestCheckpoint* checkpoint = nullptr, bool resume = false);
 
 // One row of the recorded series.
 struct ShearRow {

@@ -218,18 +218,21 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
     in.get(out.sample);
     log << "resuming " << req.directory.string() << " from its prepared sample (" << sample_file.string() << ")\n";
   } else {
-    // The preparation is not checkpointed inside: a stop during it restarts it (deterministically).
+    // Checkpointed at every layer boundary; a stop during a layer restarts that layer on resume.
     line.set_prefix("sample: ");
-    sample = prepare_sample(spec, out.sample, [&](const std::string& stage, double fraction, const Simulation& sim) {
-      if (req.stop_requested && req.stop_requested())
-        throw Interrupted("interrupted while preparing the sample (no checkpoint yet: a resume prepares it again)");
-      line(stage, fraction, sim);
-    });
+    TestCheckpoint prep;
+    prep.file = checkpoints / "preparation.ckpt";
+    prep.stop_requested = req.stop_requested;
+    if (req.resume && fs::exists(prep.file))
+      log << "resuming the sample preparation from " << prep.file.string() << '\n';
+    sample = prepare_sample(spec, out.sample, std::ref(line), &prep, req.resume);
     line.end();
     BinaryWriter w;
     sample.save(w);
     w.put(out.sample);
     write_checkpoint(sample_file, w.take());
+    std::error_code ec;
+    fs::remove(prep.file, ec);  // the prepared sample supersedes it
   }
   log << "sample: " << out.sample.count << " particles, height " << out.sample.height * 1e3 << " mm, solid fraction "
       << out.sample.solid_fraction << ", coordination " << out.sample.coordination
