@@ -28,6 +28,18 @@ std::size_t nearest_frame(const std::vector<MicroFrame>& frames, double d) {
   return best;
 }
 
+// The three VTK files of a frame (particles_<tag>.vtp, contacts_<tag>.vtp, walls_<tag>.vtp) and their
+// entries in a collection, whose time axis is the shear displacement in mm.
+void write_frame_vtk(const fs::path& dir, const std::string& tag, const MicroFrame& frame, std::vector<PvdEntry>& pvd) {
+  write_particles_vtp(dir / ("particles_" + tag + ".vtp"), frame);
+  write_contacts_vtp(dir / ("contacts_" + tag + ".vtp"), frame);
+  write_walls_vtp(dir / ("walls_" + tag + ".vtp"), frame);
+  const double t_mm = 1e3 * frame.shear_displacement;
+  pvd.push_back({t_mm, 0, "particles_" + tag + ".vtp", "particles"});
+  pvd.push_back({t_mm, 1, "contacts_" + tag + ".vtp", "contacts"});
+  pvd.push_back({t_mm, 2, "walls_" + tag + ".vtp", "walls"});
+}
+
 std::string json_number(double x) { return std::isfinite(x) ? fmt::format("{:.10g}", x) : "null"; }
 
 std::string band_json(const BandMeasure& b) {
@@ -97,13 +109,7 @@ MicroSummary write_micro_outputs(const fs::path& dir, const ShearReport& report,
     st.frame_displacement = frame.shear_displacement;
     const std::string s(1, st.name);
 
-    write_particles_vtp(dir / ("particles_" + s + ".vtp"), frame);
-    write_contacts_vtp(dir / ("contacts_" + s + ".vtp"), frame);
-    write_walls_vtp(dir / ("walls_" + s + ".vtp"), frame);
-    const double t_mm = 1e3 * frame.shear_displacement;
-    pvd.push_back({t_mm, 0, "particles_" + s + ".vtp", "particles"});
-    pvd.push_back({t_mm, 1, "contacts_" + s + ".vtp", "contacts"});
-    pvd.push_back({t_mm, 2, "walls_" + s + ".vtp", "walls"});
+    write_frame_vtk(dir, s, frame, pvd);
     write_text(dir / ("network_" + s + ".csv"), network_csv(frame));
     write_text(dir / ("fields_" + s + ".csv"), plane_field_csv(plane_field(frame, frame_grid(frame, cell))));
     const Profile profile = height_profile(frame, spec.profile_bin_d50 * d50);
@@ -176,15 +182,7 @@ std::size_t write_all_frames(const fs::path& dir, const ShearReport& report) {
   fs::create_directories(dir);
   std::vector<PvdEntry> pvd;
   for (std::size_t k = 0; k < report.frames.size(); ++k) {
-    const MicroFrame& f = report.frames[k];
-    const std::string n = fmt::format("{:04d}", k);
-    write_particles_vtp(dir / ("particles_" + n + ".vtp"), f);
-    write_contacts_vtp(dir / ("contacts_" + n + ".vtp"), f);
-    write_walls_vtp(dir / ("walls_" + n + ".vtp"), f);
-    const double t_mm = 1e3 * f.shear_displacement;
-    pvd.push_back({t_mm, 0, "particles_" + n + ".vtp", "particles"});
-    pvd.push_back({t_mm, 1, "contacts_" + n + ".vtp", "contacts"});
-    pvd.push_back({t_mm, 2, "walls_" + n + ".vtp", "walls"});
+    write_frame_vtk(dir, fmt::format("{:04d}", k), report.frames[k], pvd);
   }
   write_pvd(dir / "frames.pvd", pvd);
   return 3 * report.frames.size() + 1;

@@ -71,15 +71,7 @@ void Simulation::initialise() {
   // The team is fixed here: every region that writes per-thread buffers runs with exactly this many
   // threads, so a later omp_set_num_threads() cannot leave a buffer stale or index past the end.
   if (!initialised_) team_ = max_threads();
-  buffers_.resize(static_cast<std::size_t>(team_));
-  for (auto& b : buffers_) {
-    b.force.assign(n, {});
-    b.torque.assign(n, {});
-    b.sliding.assign(n, 0.0);
-    b.rolling.assign(n, 0.0);
-    b.wall_force.assign(walls.size(), {});
-    b.wall_torque.assign(walls.size(), {});
-  }
+  allocate_buffers();
   for (auto& w : walls) {
     if (w.motion == WallMotion::Controlled && !w.controller)
       throw std::invalid_argument("wall '" + w.name + "' is controlled but has no controller");
@@ -531,8 +523,12 @@ void Simulation::load(BinaryReader& in) {
   if (lists_.pairs.offsets.size() != (initialised_ ? n + 1 : lists_.pairs.offsets.size()) ||
       lists_.walls.size() != (initialised_ ? walls.size() : lists_.walls.size()))
     in.fail("neighbour lists do not match the particles and walls");
-  // Scratch of the force evaluation: per-thread buffers, zeroed at every step.
-  buffers_.assign(static_cast<std::size_t>(team_), ThreadBuffers{});
+  allocate_buffers();  // scratch of the force evaluation, zeroed at every step
+}
+
+void Simulation::allocate_buffers() {
+  const std::size_t n = particles.size();
+  buffers_.resize(static_cast<std::size_t>(team_));
   for (auto& b : buffers_) {
     b.force.assign(n, {});
     b.torque.assign(n, {});

@@ -84,6 +84,7 @@ class Simulation {
     std::size_t contacts = 0;
   };
 
+  void allocate_buffers();  // per-thread force buffers for team_ threads, n particles, the walls
   void update_time_step();  // Rayleigh step of the particles; the automatic step follows it
   void kick_and_drift();
   void kick();
