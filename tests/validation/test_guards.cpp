@@ -101,7 +101,8 @@ TEST(Guard, FastGasNearRayleighTripsBeforeItsEnergyRunsAway) {
   const std::optional<GuardTrip> late = run_guarded(sampled, limits, limits.interval, 2000);
   ASSERT_TRUE(late.has_value());
   EXPECT_TRUE(all_finite(sampled));
-  EXPECT_NEAR(sampled.energy_report().now.kinetic() / k0, 1.0, 0.05);  // measured: 0.99 at step 100
+  // Measured: +15 % at the trip (25 % overlap limit), against x100 and more unguarded.
+  EXPECT_LT(sampled.energy_report().now.kinetic() / k0, 1.3);
   std::printf("at the default interval: step %llu, K/K0 %.3f: %s\n",
               static_cast<unsigned long long>(late->step), sampled.energy_report().now.kinetic() / k0,
               late->message.c_str());
@@ -161,13 +162,13 @@ TEST(Guard, ParticlesPlacedInsideEachOtherTripAtTheStart) {
   EXPECT_THROW(enforce_guards(sim, GuardLimits{}), GuardError);
   std::printf("%s\n", m.c_str());
 
-  // 50 % of the radius, the case; below the 10 % limit, no trip.
+  // 50 % of the radius, the case; below the 25 % limit, no trip.
   sim.particles.position[2] = {-1e-3 + 1.8e-3 - 0.4e-3, 0, 0};
   const std::optional<GuardTrip> half = check_guards(sim, GuardLimits{});
   ASSERT_TRUE(half.has_value());
   EXPECT_TRUE(contains(half->message, "overlap 50 % of the radius between particles 0 and 2"))
       << half->message;
-  sim.particles.position[2] = {-1e-3 + 1.8e-3 - 0.07e-3, 0, 0};  // 8.75 %
+  sim.particles.position[2] = {-1e-3 + 1.8e-3 - 0.16e-3, 0, 0};  // 20 %
   EXPECT_FALSE(check_guards(sim, GuardLimits{}).has_value());
 }
 

@@ -18,10 +18,12 @@ namespace sigran {
 struct GuardLimits {
   // Largest contact overlap, as a fraction of the smaller radius (of the particle, for a wall contact).
   // Hertz theory holds to overlaps of a few per cent of the radius and a settled bed at its design stress
-  // stays well below 1 %; an overlap of 10 % means the time step is too large for the stiffness and
-  // speeds (the contact was entered too deep in one step) or the loads are far too high for the
-  // stiffness, and the forces from there on are not physics.
-  double max_overlap_fraction = 0.1;
+  // stays well below 1 % on average, but a strong chain in a softened polydisperse bed (the quick direct
+  // shear default, E = 5e8 Pa at 100 kPa) puts a small grain against a large one at 10 % of the small
+  // one's radius without anything going wrong (measured: a false alarm at 10 %). 25 % means the time step
+  // is too large for the stiffness and speeds (the contact was entered too deep in one step) or the loads
+  // are far too high for the stiffness, and the forces from there on are not physics.
+  double max_overlap_fraction = 0.25;
   // Largest particle speed and largest speed of a servo-controlled wall, m/s. 0: automatic, see
   // automatic_speed_limit().
   double max_speed = 0.0;
