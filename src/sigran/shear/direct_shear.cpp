@@ -220,7 +220,9 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
     rest.check_interval = 1000;
     const std::string stage = "layer " + std::to_string(layer + 1) + "/" + std::to_string(s.layers);
     const double t0 = sim.time();
+    const GuardLimits guard_limits = resolve_guard_limits(sim, GuardLimits{});  // the layer falls from rest
     const SettleResult r = settle(sim, rest, [&](const SettleResult& now) {
+      enforce_guards(sim, guard_limits);  // every check of the rest criterion (1000 steps)
       if (stop_requested())
         throw Interrupted("interrupted in " + stage + " of the sample preparation (a resume restarts this layer" +
                           std::string(layer > 0 ? " from the checkpoint of the previous one)" : ")"));
@@ -232,7 +234,9 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
   }
   if (pour_youngs != s.grain.youngs_modulus) {
     const int stages = static_cast<int>(std::ceil(std::log(s.grain.youngs_modulus / pour_youngs) / std::log(1.3)));
+    const GuardLimits guard_limits = resolve_guard_limits(sim, GuardLimits{});
     ramp_stiffness(sim, kGrain, s.grain.youngs_modulus, 1.3, 600, [&](int stage, double) {
+      enforce_guards(sim, guard_limits);  // every stage (600 steps)
       report(progress, "stiffening", static_cast<double>(stage) / std::max(1, stages), sim);
     });
     // The grain's own shear modulus, if it was given, once at full stiffness.
@@ -246,6 +250,7 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
     rest.check_interval = 1000;
     const double t_settle = sim.time();
     const SettleResult r = settle(sim, rest, [&](const SettleResult& now) {
+      enforce_guards(sim, guard_limits);
       report(progress, "settling", std::min(1.0, (now.time - t_settle) / settle_time), sim);
     });
     rep.relaxed = r.at_rest;
