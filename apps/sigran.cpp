@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <exception>
@@ -106,8 +107,14 @@ int run(const std::string& file, std::vector<std::string> overrides, const std::
 
 // SIGINT / SIGTERM during a series: the step in progress finishes, a checkpoint is written, the run
 // stops with a message saying how to resume (exit 128 + the signal, as a shell reports it).
-volatile std::sig_atomic_t g_stop_signal = 0;
-extern "C" void on_stop_signal(int signal) { g_stop_signal = signal; }
+// Lock-free atomic: the signal may land on an OpenMP worker while the main thread polls. The handler
+// restores the default action, so a second Ctrl-C stops at once.
+std::atomic<int> g_stop_signal{0};
+static_assert(std::atomic<int>::is_always_lock_free);
+extern "C" void on_stop_signal(int signal) {
+  g_stop_signal.store(signal, std::memory_order_relaxed);
+  std::signal(signal, SIG_DFL);
+}
 
 // `sigran shear FILE` (or `sigran resume DIR`, which reads DIR/config.toml): a direct shear series
 // (src/sigran/shear/series.hpp) into a run directory.
@@ -138,7 +145,7 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
   req.quiet = quiet;
   req.resume = resume;
   req.checkpoint_interval_s = 60.0 * checkpoint_minutes;
-  req.stop_requested = [] { return g_stop_signal != 0; };
+  req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
   // The plotting script ships beside the program's source tree: <repo>/scripts, the binary in <repo>/build/*.
@@ -174,7 +181,8 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
   } catch (const sigran::Interrupted& e) {
     std::fputc('\n', stderr);
     fmt::print(stderr, "sigran: {}; continue with: sigran resume {}\n", e.what(), req.directory.string());
-    return 128 + (g_stop_signal != 0 ? static_cast<int>(g_stop_signal) : SIGINT);
+    const int signal = g_stop_signal.load();
+    return 128 + (signal != 0 ? signal : SIGINT);
   } catch (const std::invalid_argument& e) {
     error_line(e.what());
     return 2;
@@ -225,8 +233,8 @@ int main(int argc, char** argv) {
   std::string resume_dir;
   resume_cmd->add_option("DIR", resume_dir, "the series' run directory (holds config.toml and checkpoint/)")
       ->required();
-  resume_cmd->add_option("--threads", threads, "OpenMP threads for tests not yet started (a test in progress keeps "
-                                               "its own, for the same bytes)")
+  resume_cmd->add_option("--threads", threads, "OpenMP threads of the analysis and list building; the force loops "
+                                               "keep the thread count of the checkpointed sample, for the same bytes")
       ->check(CLI::Range(0, 4096));
   resume_cmd->add_flag("--quiet,-q", quiet, "no progress lines on stderr");
   resume_cmd->add_option("--checkpoint-minutes", checkpoint_minutes, "wall-clock minutes between checkpoints")

@@ -56,9 +56,9 @@ std::string read_checkpoint(const std::filesystem::path& path) {
   if (bytes.size() - kHeader != size)
     throw std::runtime_error(what + ": truncated (" + std::to_string(bytes.size() - kHeader) + " of " +
                              std::to_string(size) + " bytes)");
-  std::string payload = bytes.substr(kHeader);
-  if (fnv1a(payload) != sum) throw std::runtime_error(what + ": checksum mismatch (damaged file)");
-  return payload;
+  bytes.erase(0, kHeader);  // in place: a full-scale checkpoint is gigabytes
+  if (fnv1a(bytes) != sum) throw std::runtime_error(what + ": checksum mismatch (damaged file)");
+  return bytes;
 }
 
 }  // namespace sigran

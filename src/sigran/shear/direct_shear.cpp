@@ -287,6 +287,9 @@ struct TestState {
   std::uint64_t error_count = 0;
   FrameBaseline frame_base;
   ShearReport out;
+  // The guards' speed limit of the stage (m/s; 0: not yet fixed), kept so that a resumed test judges
+  // by the limit of the uninterrupted one rather than by its resumed particles' speeds.
+  double guard_speed = 0.0;
 };
 
 constexpr std::uint64_t kTestTag = 0x53494752414e5454ull;  // "SIGRANTT"
@@ -357,6 +360,7 @@ std::string save_test(const Simulation& sim, const TestState& st) {
   w.put<std::uint8_t>(o.truncated ? 1 : 0);
   w.put(o.shear_steps);
   w.put(o.shear_wall_seconds);
+  w.put(st.guard_speed);
   w.put<std::uint64_t>(o.frames.size());
   for (const MicroFrame& f : o.frames) put_frame(w, f);
   w.put(kTestTag);
@@ -388,6 +392,7 @@ void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
   o.truncated = in.get<std::uint8_t>() != 0;
   in.get(o.shear_steps);
   in.get(o.shear_wall_seconds);
+  in.get(st.guard_speed);
   const auto frames = in.get<std::uint64_t>();
   for (std::uint64_t k = 0; k < frames; ++k) o.frames.push_back(get_frame(in));
   if (in.get<std::uint64_t>() != kTestTag || !in.at_end()) in.fail("test state does not end where it should");
@@ -398,11 +403,12 @@ void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
 class Checkpointer {
  public:
   explicit Checkpointer(const TestCheckpoint* c) : c_(c), last_(std::chrono::steady_clock::now()) {}
-  void poll(const Simulation& sim, const TestState& st) {
+  void poll(const Simulation& sim, const TestState& st, const GuardLimits& limits) {
     if (c_ == nullptr) return;
     const bool stop = c_->stop_requested && c_->stop_requested();
     const auto now = std::chrono::steady_clock::now();
     if (!stop && std::chrono::duration<double>(now - last_).count() < c_->interval_seconds) return;
+    enforce_guards(sim, limits);  // a checkpoint only of a state the guards passed
     write_checkpoint(c_->file, save_test(sim, st));
     last_ = now;
     if (stop)
@@ -426,7 +432,13 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   Checkpointer ck(checkpoint);
   // Guards (solver/guards.hpp) every 100 steps: a blow-up stops the test with its cause, before a
   // checkpoint could record it, so the last checkpoint is a good one.
-  GuardLimits guard_limits = resolve_guard_limits(sim, GuardLimits{});
+  auto stage_guards = [&] {
+    GuardLimits g;
+    if (st.guard_speed <= 0.0) st.guard_speed = resolve_guard_limits(sim, g).max_speed;
+    g.max_speed = st.guard_speed;
+    return g;
+  };
+  GuardLimits guard_limits = stage_guards();
 
   // Consolidation: the mean stress over a window of 2000 steps within the tolerance, twice in a row
   // (the second window after the friction is restored to its shearing value). Checkpoints fall between
@@ -434,7 +446,7 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   const std::uint64_t window = 2000;
   const double max_time = 0.5;  // s of simulated time
   while (st.stage == 0) {
-    ck.poll(sim, st);
+    ck.poll(sim, st, guard_limits);
     double sum = 0.0;
     for (std::uint64_t k = 0; k < window; ++k) {
       sim.step();
@@ -479,16 +491,17 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
       st.t_shear = sim.time();
       if (s.micro) st.frame_base = frame_baseline(sim);
       out.d50 = pl.d50;
+      st.guard_speed = 0.0;  // fixed again now that the lower half moves: its speed counts
     }
   }
-  guard_limits = resolve_guard_limits(sim, GuardLimits{});  // the lower half now moves: its speed counts
+  guard_limits = stage_guards();
 
   // Shearing; a checkpoint may fall before any step.
   const double frame_step = frame_interval(s);
   const auto wall_start = std::chrono::steady_clock::now();
   const double wall_before = out.shear_wall_seconds;
   while (true) {
-    ck.poll(sim, st);
+    ck.poll(sim, st, guard_limits);
     const double d = sim.walls[0].center.x - st.x0;
     const double stress_error = std::fabs(platen_stress() / normal_stress - 1.0);
     st.error_sum += stress_error;

@@ -2,6 +2,9 @@
 #include "sigran/shear/series.hpp"
 
 #include <omp.h>
+#include <sys/wait.h>
+
+#include <csignal>
 #include <unistd.h>
 
 #include <algorithm>
@@ -170,7 +173,8 @@ SeriesEstimate estimate_series(const DirectShearSpec& spec, const std::vector<do
   // each thread (64 B). Per frame: about 200 B of particle data and 3 contact records of 136 B.
   const double per_particle = 200.0 + 1000.0 + 64.0 * std::max(1, omp_get_max_threads());
   const double frames = spec.micro ? spec.shear_displacement / frame_interval(spec) + 2.0 : 0.0;
-  e.memory_bytes = n * (2.0 * per_particle + frames * (200.0 + 3.0 * 136.0));
+  // The frames twice more: a checkpoint serialises them into one buffer, and a resume reads that back.
+  e.memory_bytes = n * (2.0 * per_particle + 3.0 * frames * (200.0 + 3.0 * 136.0));
   return e;
 }
 
@@ -201,6 +205,9 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
                                 " exists and is not empty; choose another with --out, or --force (or sigran resume " +
                                 req.directory.string() + " to continue it)");
   }
+  // A fresh run (--force into an old directory) must not leave the old run's checkpoints for a later
+  // resume to mix into its results.
+  if (!req.resume) fs::remove_all(checkpoints);
   fs::create_directories(checkpoints);
   const auto t0 = Clock::now();
   SeriesOutcome out;
@@ -325,9 +332,16 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
       if (!req.plot_script.empty()) {
         const fs::path script = fs::path(req.plot_script).parent_path() / "plot_micro.py";
         const std::string cmd = "/usr/bin/python3 '" + script.string() + "' '" + dir.string() + "'";
-        log << (std::system(cmd.c_str()) == 0 ? "  pictures: force_network, velocity_maps, rotation_maps, band_profiles, "
-                                                "band_extent, energy_budget, energy_maps (.png)\n"
-                                              : "  pictures not made (needs Debian's python3-matplotlib)\n");
+        const int status = std::system(cmd.c_str());
+        // system() ignores SIGINT in this process while the child runs: a Ctrl-C there stops only the
+        // script, so its signal is taken as the stop it was meant to be (the test's files are complete).
+        if (status != -1 && WIFSIGNALED(status) && (WTERMSIG(status) == SIGINT || WTERMSIG(status) == SIGTERM)) {
+          mark_done(done_file, test_file, &a);
+          throw Interrupted("interrupted while drawing the pictures of " + label + " (its results are complete)");
+        }
+        log << (status == 0 ? "  pictures: force_network, velocity_maps, rotation_maps, band_profiles, "
+                              "band_extent, energy_budget, energy_maps (.png)\n"
+                            : "  pictures not made (needs Debian's python3-matplotlib)\n");
       }
     }
     r.frames.clear();  // the frames of a full-scale test are gigabytes: free them before the next test
