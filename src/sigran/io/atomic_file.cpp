@@ -1,7 +1,9 @@
 // Whole-file atomic writes (see atomic_file.hpp).
 #include "sigran/io/atomic_file.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
@@ -13,6 +15,15 @@
 namespace sigran {
 
 namespace fs = std::filesystem;
+
+namespace {
+void sync_path(const fs::path& p) {
+  const int fd = ::open(p.c_str(), O_RDONLY);
+  if (fd < 0) return;  // best effort: the data are written, only their durability is not ensured
+  ::fsync(fd);
+  ::close(fd);
+}
+}  // namespace
 
 void write_atomically(const fs::path& path, std::initializer_list<std::string_view> pieces) {
   fs::path part = path;
@@ -31,7 +42,11 @@ void write_atomically(const fs::path& path, std::initializer_list<std::string_vi
       throw std::runtime_error(fmt::format("cannot write '{}': {}", part.string(), why));
     }
   }
+  // On disk before the rename, and the rename itself after: a power loss then leaves the old file or
+  // the new one, never an empty one under the real name (a killed process needs none of this).
+  sync_path(part);
   fs::rename(part, path, ec);
+  if (!ec) sync_path(path.has_parent_path() ? path.parent_path() : fs::path("."));
   if (ec) {
     const std::string why = ec.message();
     fs::remove(part, ec);
