@@ -75,6 +75,9 @@ class PairTable {
     }
     in.get(params_);
     in.get(count_);
+    if (count_ < 0 || static_cast<std::size_t>(count_) != materials_.size() ||
+        params_.size() != materials_.size() * materials_.size())
+      in.fail("inconsistent material table");
   }
 
  private:

@@ -237,6 +237,8 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
     const GuardLimits guard_limits = resolve_guard_limits(sim, GuardLimits{});
     ramp_stiffness(sim, kGrain, s.grain.youngs_modulus, 1.3, 600, [&](int stage, double) {
       enforce_guards(sim, guard_limits);  // every stage (600 steps)
+      if (stop_requested())
+        throw Interrupted("interrupted while stiffening the sample (a resume stiffens it again from the last layer)");
       report(progress, "stiffening", static_cast<double>(stage) / std::max(1, stages), sim);
     });
     // The grain's own shear modulus, if it was given, once at full stiffness.
@@ -251,6 +253,8 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
     const double t_settle = sim.time();
     const SettleResult r = settle(sim, rest, [&](const SettleResult& now) {
       enforce_guards(sim, guard_limits);
+      if (stop_requested())
+        throw Interrupted("interrupted while the stiffened sample settles (a resume stiffens it again from the last layer)");
       report(progress, "settling", std::min(1.0, (now.time - t_settle) / settle_time), sim);
     });
     rep.relaxed = r.at_rest;

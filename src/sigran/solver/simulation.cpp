@@ -523,6 +523,19 @@ void Simulation::load(BinaryReader& in) {
   if (lists_.pairs.offsets.size() != (initialised_ ? n + 1 : lists_.pairs.offsets.size()) ||
       lists_.walls.size() != (initialised_ ? walls.size() : lists_.walls.size()))
     in.fail("neighbour lists do not match the particles and walls");
+  // Everything the step indexes by particle, wall or material must fit, or a checkpoint of another build
+  // (or a bug) would read out of bounds instead of being refused.
+  bool fits = lists_.pairs.history.size() == lists_.pairs.neighbors.size();
+  for (const WallList& wl : lists_.walls) fits = fits && wl.history.size() == wl.particles.size();
+  if (initialised_)
+    fits = fits && position_at_build_.size() == n && wall_position_at_build_.size() == walls.size() &&
+           wall_force_previous_.size() == walls.size() &&
+           (lists_.pairs.offsets.empty() || static_cast<std::size_t>(lists_.pairs.offsets.back()) ==
+                                                lists_.pairs.neighbors.size());
+  for (std::int32_t j : lists_.pairs.neighbors) fits = fits && j >= 0 && static_cast<std::size_t>(j) < n;
+  for (std::int32_t m : p.material) fits = fits && m >= 0 && m < pairs.count();
+  for (const Wall& w : walls) fits = fits && w.material >= 0 && w.material < pairs.count();
+  if (!fits) in.fail("inconsistent state (lists, walls or materials out of range)");
   allocate_buffers();  // scratch of the force evaluation, zeroed at every step
 }
 
