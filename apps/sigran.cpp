@@ -138,9 +138,7 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
   req.normal_stresses = cfg.normal_stresses;
   req.directory = cfg.output_directory;
   req.description = cfg.description;
-  std::ostringstream resolved;
-  resolved << cfg.resolved << '\n';
-  req.resolved_config = resolved.str();
+  req.resolved_config = sigran::format_toml(cfg.resolved, sigran::shear_config_schema());
   req.force = force;
   req.quiet = quiet;
   req.resume = resume;

@@ -157,14 +157,13 @@ bool cheapen(toml::table& root) {
 void fuzz_shear(std::string_view text, const std::vector<std::string>& overrides) {
   sigran::ShearSeriesConfig cfg;
   if (!accepted("shear config", [&] { cfg = sigran::parse_shear_config(text, kFile, overrides); })) return;
-  // The run directory records the resolved table as toml++ writes it (apps/sigran.cpp); rereading it, without
+  // The run directory records the resolved table as format_toml writes it (apps/sigran.cpp); rereading it, without
   // the overrides it already holds, must be accepted too.
-  std::ostringstream resolved;
-  resolved << cfg.resolved << '\n';
+  const std::string resolved = sigran::format_toml(cfg.resolved, sigran::shear_config_schema());
   try {
-    (void)sigran::parse_shear_config(resolved.str(), kFile);
+    (void)sigran::parse_shear_config(resolved, kFile);
   } catch (const std::exception& e) {
-    finding("the resolved configuration does not read back", std::string(e.what()) + "\n--- resolved:\n" + resolved.str());
+    finding("the resolved configuration does not read back", std::string(e.what()) + "\n--- resolved:\n" + resolved);
   }
 }
 
@@ -178,11 +177,15 @@ void fuzz_scenario(std::string_view text, const std::vector<std::string>& overri
     return;
   // The canonical writer must produce TOML for any table the overrides accept.
   const std::string formatted = sigran::format_scenario(root);
+  toml::table reread;
   try {
-    (void)sigran::parse_toml(formatted, kFile);
+    reread = sigran::parse_toml(formatted, kFile);
   } catch (const std::exception& e) {
     finding("format_scenario wrote text that does not parse", std::string(e.what()) + "\n--- written:\n" + formatted);
   }
+  // ...and it must read back to the same table: written again, the same text (NaN-safe, unlike ==).
+  if (const std::string again = sigran::format_scenario(reread); again != formatted)
+    finding("format_scenario's text reads back to another table", "--- written:\n" + formatted + "\n--- again:\n" + again);
   // Built from the input as given when that is cheap; else from the capped table, written out (its
   // overrides already applied), so that the build is fuzzed for every input the text stages accept.
   const bool capped = cheapen(root);

@@ -344,6 +344,27 @@ TEST(Scenario, ResolvedScenarioRoundTrips) {
     EXPECT_EQ(a.simulation.particles.position[i].z, b.simulation.particles.position[i].z);
 }
 
+// toml++ 3.3.0 writes a string with a newline as a '''literal''' even when it holds ''' and a key bare
+// whatever it holds; the fuzzer found such a table that did not parse back. Every string that TOML can
+// hold, and keys that need quoting, must come back unchanged.
+TEST(Scenario, WrittenStringsAndKeysReadBackUnchanged) {
+  const std::vector<std::string> strings = {
+      "a\nb'''c", "a\\b\n''''''", "x\"y\nz", "'''", "\"\"\"", "tab\there", "\x01\x1f\x7f", "gl\xc3\xa1ss \xc3\xbf", ""};
+  toml::table root;
+  toml::table section;
+  for (std::size_t k = 0; k < strings.size(); ++k) section.insert("s" + std::to_string(k), strings[k]);
+  section.insert("key with spaces", 1);
+  section.insert("quote\"and'apostrophe\n", 2);
+  section.insert("", 3);
+  root.insert("output", section);
+  root.insert("odd section", toml::table{{"x", "y"}});
+  const std::string written = format_scenario(root);
+  toml::table reread;
+  ASSERT_NO_THROW(reread = toml::parse(written, std::string_view("written.toml"))) << written;
+  EXPECT_TRUE(reread == root) << written;
+  EXPECT_EQ(format_scenario(reread), written);
+}
+
 TEST(RunDirectory, RefusesToOverwriteEarlierResults) {
   const auto dir = fresh_dir("refuse");
   std::filesystem::create_directories(dir);

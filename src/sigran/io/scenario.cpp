@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -439,6 +440,44 @@ std::string trim(std::string_view s) {
 }
 
 // ---- writer ----
+// Strings and keys are written here, not by toml++ (3.3.0): its writer puts a string with a newline in a
+// '''literal''' even when the string holds ''', and streams a key bare whatever it holds, so
+// that what it writes may not parse (found by the fuzzer). A basic string with escapes always does.
+
+void write_string(std::ostream& os, std::string_view s) {
+  os << '"';
+  for (const char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    switch (c) {
+      case '"': os << "\\\""; break;
+      case '\\': os << "\\\\"; break;
+      case '\b': os << "\\b"; break;
+      case '\t': os << "\\t"; break;
+      case '\n': os << "\\n"; break;
+      case '\f': os << "\\f"; break;
+      case '\r': os << "\\r"; break;
+      default:
+        if (u < 0x20 || u == 0x7f) {  // other control characters have no short escape
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04X", static_cast<unsigned>(u));
+          os << buf;
+        } else {
+          os << c;  // UTF-8 passes through: the parser has already checked it
+        }
+    }
+  }
+  os << '"';
+}
+
+void write_key(std::ostream& os, std::string_view key) {
+  const bool bare = !key.empty() && std::all_of(key.begin(), key.end(), [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  });
+  if (bare)
+    os << key;
+  else
+    write_string(os, key);
+}
 
 void write_value(std::ostream& os, const toml::node& n) {
   if (const auto* f = n.as_floating_point()) {
@@ -447,6 +486,8 @@ void write_value(std::ostream& os, const toml::node& n) {
     const std::string_view s(buf, static_cast<std::size_t>(res.ptr - buf));
     os << s;
     if (s.find_first_of(".eEn") == std::string_view::npos) os << ".0";
+  } else if (const auto* str = n.as_string()) {
+    write_string(os, str->get());
   } else if (const auto* a = n.as_array()) {
     os << "[";
     for (std::size_t k = 0; k < a->size(); ++k) {
@@ -458,26 +499,30 @@ void write_value(std::ostream& os, const toml::node& n) {
     os << "{";
     bool first = true;
     for (const auto& [key, value] : *t) {
-      os << (first ? " " : ", ") << toml::key(key) << " = ";
+      os << (first ? " " : ", ");
+      write_key(os, key.str());
+      os << " = ";
       write_value(os, value);
       first = false;
     }
     os << " }";
   } else {
-    n.visit([&](const auto& v) { os << v; });
+    n.visit([&](const auto& v) { os << v; });  // integers, booleans, dates and times
   }
 }
 
 void write_keys(std::ostream& os, const toml::table& t, std::span<const std::string_view> order) {
   for (std::string_view k : order)
     if (const toml::node* n = t.get(k)) {
-      os << k << " = ";
+      write_key(os, k);
+      os << " = ";
       write_value(os, *n);
       os << "\n";
     }
   for (const auto& [key, value] : t)  // keys outside the schema, so that nothing is lost
     if (std::find(order.begin(), order.end(), key.str()) == order.end()) {
-      os << toml::key(key) << " = ";
+      write_key(os, key.str());
+      os << " = ";
       write_value(os, value);
       os << "\n";
     }
@@ -568,34 +613,41 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
   return parse_scenario(read_text_file(path, "scenario"), path, overrides);
 }
 
-std::string format_scenario(const toml::table& root) {
+std::string format_toml(const toml::table& root, std::span<const OverrideSection> schema) {
   std::ostringstream os;
-  std::vector<std::string_view> sections;
-  for (const OverrideSection& s : kSections) sections.push_back(s.name);
   for (const auto& [key, value] : root)  // stray root keys must precede every table
     if (!value.is_table() && !value.is_array_of_tables()) {
-      os << toml::key(key) << " = ";
+      write_key(os, key.str());
+      os << " = ";
       write_value(os, value);
       os << "\n";
     }
   auto write_section = [&](std::string_view name, const toml::node& node, std::span<const std::string_view> keys) {
     if (const toml::table* t = node.as_table()) {
-      os << "\n[" << name << "]\n";
+      os << "\n[";
+      write_key(os, name);
+      os << "]\n";
       write_keys(os, *t, keys);
     } else if (node.is_array_of_tables()) {
       for (const auto& e : *node.as_array()) {
-        os << "\n[[" << name << "]]\n";
+        os << "\n[[";
+        write_key(os, name);
+        os << "]]\n";
         write_keys(os, *e.as_table(), keys);
       }
     }
   };
-  for (const OverrideSection& s : kSections)
+  for (const OverrideSection& s : schema)
     if (const toml::node* n = root.get(s.name)) write_section(s.name, *n, s.keys);
-  for (const auto& [key, value] : root)
+  for (const auto& [key, value] : root) {
+    const std::string_view name = key.str();
     if ((value.is_table() || value.is_array_of_tables()) &&
-        std::find(sections.begin(), sections.end(), key.str()) == sections.end())
-      write_section(key.str(), value, {});
+        std::none_of(schema.begin(), schema.end(), [name](const OverrideSection& s) { return s.name == name; }))
+      write_section(name, value, {});
+  }
   return os.str();
 }
+
+std::string format_scenario(const toml::table& root) { return format_toml(root, kSections); }
 
 }  // namespace sigran

@@ -60,7 +60,10 @@ struct OverrideSection {
 void apply_overrides(toml::table& root, const std::vector<std::string>& overrides,
                      std::span<const OverrideSection> schema);
 
-// The resolved table as TOML, sections and keys in schema order, floats in shortest round-trip form.
+// A table as TOML that always reads back to the same table: sections and keys in schema order (others
+// after them), floats in shortest round-trip form, strings and keys quoted and escaped as needed.
+std::string format_toml(const toml::table& root, std::span<const OverrideSection> schema);
+// format_toml with the scenario schema.
 std::string format_scenario(const toml::table& root);
 
 // Number of steps that cover `duration` with `dt` (the last step may end just past it).
