@@ -6,6 +6,9 @@
 # on a crash, a sanitizer report, a leak, a timeout (5 s per input) or an undocumented exception. The
 # input that failed is written to build/fuzz/artifacts/ (rerun it: build/fuzz/tests/fuzz/fuzz_config FILE).
 # Skipped (exit 0) where clang++-14, its libFuzzer runtime or its OpenMP runtime is missing.
+# The mutations follow SIGRAN_FUZZ_SEED (default 1; 0 draws one), and SIGRAN_FUZZ_RUNS (default: no limit)
+# stops after that many inputs: with both, a run replays the same inputs wherever it runs (the test suite
+# does that), without them it explores. Inputs of earlier findings (tests/fuzz/regressions/) always run.
 # Usage: scripts/run-fuzz.sh [SECONDS]    (SIGRAN_JOBS: build jobs, default nproc)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -52,15 +55,18 @@ with_overrides() {  # SEED OVERRIDE...
 with_overrides direct_shear_quick box.length=0.02 'test.normal_stresses=[100e3]'
 with_overrides two_sphere_impact 'particles.1.velocity=[0.0, 0.0, -0.1]' output.directory=runs/x
 
+seed=${SIGRAN_FUZZ_SEED:-1}
+runs=${SIGRAN_FUZZ_RUNS:--1}
+[[ "$seed" =~ ^[0-9]+$ && "$runs" =~ ^-?[0-9]+$ ]] || { echo "run-fuzz: SIGRAN_FUZZ_SEED and SIGRAN_FUZZ_RUNS must be integers" >&2; exit 2; }
 log=build/fuzz/last-run.log
-echo "run-fuzz: build/fuzz/tests/fuzz/fuzz_config for ${seconds} s ($corpus, seeds examples/)"
+echo "run-fuzz: build/fuzz/tests/fuzz/fuzz_config for ${seconds} s at most, seed $seed, runs $runs ($corpus, seeds examples/ and tests/fuzz/regressions/)"
 set +e
 OMP_NUM_THREADS=1 \
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:allocator_may_return_null=0 \
 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   build/fuzz/tests/fuzz/fuzz_config -max_total_time="$seconds" -max_len=4096 -timeout=5 -rss_limit_mb=2048 \
     -dict=tests/fuzz/config.dict -artifact_prefix="$artifacts/" -print_final_stats=1 \
-    "$corpus" examples > "$log" 2>&1
+    -seed="$seed" -runs="$runs" "$corpus" examples tests/fuzz/regressions > "$log" 2>&1
 status=$?
 set -e
 execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
