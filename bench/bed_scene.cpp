@@ -1,5 +1,6 @@
 // Preparation of the dense_bed scene: random placement in a tall cloud, pour at E = 1e6 Pa until at rest,
-// stiffness raised to 6.89e10 Pa in stages of at most x1.3 with 600 steps each, relaxation at real values.
+// stiffness raised to 6.89e10 Pa in stages of at most x1.3 with 600 steps each, relaxation at real values;
+// the bed CSV that caches it (and carries it to LIGGGHTS).
 #include "bed_scene.hpp"
 
 #include <cmath>
@@ -30,22 +31,26 @@ double mean_volume() {
   return std::numbers::pi / 6.0 * sum / n;
 }
 
-Simulation empty_box(std::size_t count, double youngs, double height) {
+Simulation empty_box(const Vec3& box, double youngs, const BedPhysics& physics) {
   Simulation sim;
-  sim.pairs = PairTable({Material{"glass", youngs, youngs == kGlassE ? kGlassG : 0.0, 0.21, 2450.0},
-                         Material{"steel", 2.0e11, 0.0, 0.3, 7850.0}});
+  const double shear = youngs == kGlassE ? physics.shear_modulus : 0.0;
+  sim.pairs = PairTable({Material{"glass", youngs, shear, 0.21, 2450.0}, Material{"steel", 2.0e11, 0.0, 0.3, 7850.0}});
   PairInput beads;
   beads.sliding_friction = 0.2;
-  beads.rolling_friction = 5e-6;
-  beads.damping_ratio = 1.0;
+  beads.rolling_friction = physics.rolling_friction;
+  if (physics.restitution_liggghts) {
+    beads.damping = DampingModel::RestitutionLiggghts;
+    beads.restitution = physics.restitution;
+  } else {
+    beads.damping_ratio = 1.0;
+  }
   PairInput wall = beads;
   wall.sliding_friction = 0.3;
   sim.set_pair(0, 0, beads);
   sim.set_pair(0, 1, wall);
-  const double w = bed_width(count);
-  sim.walls = box_walls({0, 0, 0}, {w, w, height}, 1, 2e-3, true);
+  sim.walls = box_walls({0, 0, 0}, box, 1, 2e-3, true);
   sim.domain.lo = {-3e-3, -3e-3, -3e-3};
-  sim.domain.hi = {w + 3e-3, w + 3e-3, height + 3e-3};
+  sim.domain.hi = box + Vec3{3e-3, 3e-3, 3e-3};
   sim.gravity = {0, 0, -9.81};
   return sim;
 }
@@ -60,7 +65,7 @@ double bed_width(std::size_t count) {
   return std::cbrt(1.5 * 1.5 * volume / 0.62);
 }
 
-Simulation dense_bed(const BedSpec& spec, const std::string& cache) {
+Bed dense_bed_data(const BedSpec& spec, const std::string& cache) {
   const double w = bed_width(spec.count);
   const double cloud_height = static_cast<double>(spec.count) * mean_volume() / (0.15 * w * w);
   std::ifstream in(cache);
@@ -69,7 +74,7 @@ Simulation dense_bed(const BedSpec& spec, const std::string& cache) {
     std::snprintf(msg, sizeof msg, "preparing %zu beads in a %.1f mm box (cached in %s); minutes", spec.count, w * 1e3,
                   cache.c_str());
     log(msg);
-    Simulation pour = empty_box(spec.count, spec.pour_youngs, cloud_height + 4e-3);
+    Simulation pour = empty_box({w, w, cloud_height + 4e-3}, spec.pour_youngs, BedPhysics::paper());
     PlacementRequest req;
     req.lo = {1e-6, 1e-6, 1e-6};
     req.hi = {w - 1e-6, w - 1e-6, cloud_height + 3e-3};
@@ -102,36 +107,92 @@ Simulation dense_bed(const BedSpec& spec, const std::string& cache) {
     const EnergyReport e = pour.energy_report();
     std::fprintf(stderr, "dense_bed: prepared, E_kin / released = %.2e, %zu contacts\n",
                  e.now.kinetic() / e.books.gravity_work, pour.contact_count());
-    std::ofstream out(cache + ".part");
-    out.precision(17);
-    out << "x,y,z,radius\n";
+    Bed bed;
+    bed.box = {w, w, 0.0};
     for (std::size_t i = 0; i < pour.particles.size(); ++i) {
-      const Vec3 x = pour.particles.position[i];
-      out << x.x << ',' << x.y << ',' << x.z << ',' << pour.particles.radius[i] << '\n';
+      bed.position.push_back(pour.particles.position[i]);
+      bed.radius.push_back(pour.particles.radius[i]);
+      bed.box.z = std::max(bed.box.z, pour.particles.position[i].z + pour.particles.radius[i] + 2e-3);
     }
-    out.close();
-    if (!out || std::rename((cache + ".part").c_str(), cache.c_str()) != 0)
-      throw std::runtime_error("dense_bed: cannot write " + cache);
-    in.open(cache);
+    write_bed(bed, cache, false);
   }
-  double top = 0.0;
-  std::string line;
-  std::getline(in, line);  // header
-  std::vector<Vec3> position;
-  std::vector<double> radius;
-  while (std::getline(in, line)) {
-    std::istringstream row(line);
-    Vec3 x;
-    double r;
-    char comma;
-    if (!(row >> x.x >> comma >> x.y >> comma >> x.z >> comma >> r)) throw std::runtime_error("dense_bed: bad row in " + cache);
-    position.push_back(x);
-    radius.push_back(r);
-    top = std::max(top, x.z + r);
-  }
-  Simulation sim = empty_box(position.size(), kGlassE, top + 2e-3);
-  for (std::size_t i = 0; i < position.size(); ++i) sim.particles.add(position[i], {}, {}, radius[i], 2450.0, 0);
+  return read_bed(cache);
+}
+
+Simulation dense_bed(const BedSpec& spec, const std::string& cache) {
+  return bed_simulation(dense_bed_data(spec, cache), BedPhysics::paper());
+}
+
+Simulation bed_simulation(const Bed& bed, const BedPhysics& physics) {
+  Simulation sim = empty_box(bed.box, kGlassE, physics);
+  for (std::size_t i = 0; i < bed.position.size(); ++i)
+    sim.particles.add(bed.position[i], bed.velocity[i], bed.angular_velocity[i], bed.radius[i], 2450.0, 0);
   return sim;
+}
+
+Bed read_bed(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the bed file");
+  Bed bed;
+  bool box_given = false;
+  std::string line;
+  std::size_t line_no = 0;
+  auto bad = [&](const std::string& why) { return std::runtime_error(path + ":" + std::to_string(line_no) + ": " + why); };
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.rfind("# box", 0) == 0) {
+      std::istringstream row(line.substr(5));
+      if (!(row >> bed.box.x >> bed.box.y >> bed.box.z) || !(bed.box.x > 0 && bed.box.y > 0 && bed.box.z > 0))
+        throw bad("'# box LX LY LZ' needs three positive lengths (m)");
+      box_given = true;
+      continue;
+    }
+    if (line.empty() || line[0] == '#' || line[0] == 'x') continue;  // comments, the header
+    std::vector<double> v;
+    std::istringstream row(line);
+    std::string cell;
+    while (std::getline(row, cell, ',')) {
+      try {
+        v.push_back(std::stod(cell));
+      } catch (const std::exception&) {
+        throw bad("'" + cell + "' is not a number");
+      }
+    }
+    if (v.size() != 4 && v.size() != 10) throw bad("a bead needs x,y,z,radius or those and vx,vy,vz,wx,wy,wz");
+    if (!(v[3] > 0.0)) throw bad("the radius must be positive");
+    bed.position.push_back({v[0], v[1], v[2]});
+    bed.radius.push_back(v[3]);
+    bed.velocity.push_back(v.size() == 10 ? Vec3{v[4], v[5], v[6]} : Vec3{});
+    bed.angular_velocity.push_back(v.size() == 10 ? Vec3{v[7], v[8], v[9]} : Vec3{});
+  }
+  if (bed.position.empty()) throw std::runtime_error(path + ": no beads");
+  if (!box_given) {
+    const double w = bed_width(bed.position.size());
+    double top = 0.0;
+    for (std::size_t i = 0; i < bed.position.size(); ++i) top = std::max(top, bed.position[i].z + bed.radius[i]);
+    bed.box = {w, w, top + 2e-3};
+  }
+  return bed;
+}
+
+void write_bed(const Bed& bed, const std::string& path, bool with_velocities) {
+  std::ofstream out(path + ".part");
+  out.precision(17);
+  out << "# box " << bed.box.x << ' ' << bed.box.y << ' ' << bed.box.z << '\n';
+  out << (with_velocities ? "x,y,z,radius,vx,vy,vz,wx,wy,wz\n" : "x,y,z,radius\n");
+  for (std::size_t i = 0; i < bed.position.size(); ++i) {
+    const Vec3 x = bed.position[i];
+    out << x.x << ',' << x.y << ',' << x.z << ',' << bed.radius[i];
+    if (with_velocities) {
+      const Vec3 v = i < bed.velocity.size() ? bed.velocity[i] : Vec3{};
+      const Vec3 w = i < bed.angular_velocity.size() ? bed.angular_velocity[i] : Vec3{};
+      out << ',' << v.x << ',' << v.y << ',' << v.z << ',' << w.x << ',' << w.y << ',' << w.z;
+    }
+    out << '\n';
+  }
+  out.close();
+  if (!out || std::rename((path + ".part").c_str(), path.c_str()) != 0)
+    throw std::runtime_error("cannot write the bed file " + path);
 }
 
 }  // namespace sigran::bench

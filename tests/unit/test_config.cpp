@@ -346,7 +346,7 @@ TEST(Scenario, ResolvedScenarioRoundTrips) {
 
 // toml++ 3.3.0 writes a string with a newline as a '''literal''' even when it holds ''' and a key bare
 // whatever it holds; the fuzzer found such a table that did not parse back. Every string that TOML can
-// hold, and keys that need quoting, must come back unchanged.
+// hold, keys that need quoting and sub-tables of any depth must come back unchanged.
 TEST(Scenario, WrittenStringsAndKeysReadBackUnchanged) {
   const std::vector<std::string> strings = {
       "a\nb'''c", "a\\b\n''''''", "x\"y\nz", "'''", "\"\"\"", "tab\there", "\x01\x1f\x7f", "gl\xc3\xa1ss \xc3\xbf", ""};
@@ -358,6 +358,14 @@ TEST(Scenario, WrittenStringsAndKeysReadBackUnchanged) {
   section.insert("", 3);
   root.insert("output", section);
   root.insert("odd section", toml::table{{"x", "y"}});
+  // Sub-tables 300 deep (as dotted keys read them): toml++ refuses inline tables nested beyond 256.
+  toml::table deep{{"leaf", 1}};
+  for (int k = 0; k < 300; ++k) {
+    toml::table outer{{"empty", toml::table{}}};
+    outer.insert(std::to_string(k), std::move(deep));  // a digit key: GCC 12's -Wrestrict misfires on "d" + ...
+    deep = std::move(outer);
+  }
+  root.insert("deep", std::move(deep));
   const std::string written = format_scenario(root);
   toml::table reread;
   ASSERT_NO_THROW(reread = toml::parse(written, std::string_view("written.toml"))) << written;

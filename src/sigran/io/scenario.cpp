@@ -479,6 +479,30 @@ void write_key(std::ostream& os, std::string_view key) {
     write_string(os, key);
 }
 
+void write_value(std::ostream& os, const toml::node& n);
+
+// One entry of a table: a non-empty sub-table as dotted keys ("a.b.c = 1"), not as nested inline tables,
+// because toml++ refuses more than 256 nested inline values but not a long dotted key, so that a table
+// read from dotted keys is written back readable. `lead` goes before the entry, and becomes `separator`
+// after it; `tail` goes after it.
+void write_entry(std::ostream& os, std::string& path, std::string_view key, const toml::node& value,
+                 std::string_view& lead, std::string_view separator, std::string_view tail) {
+  const std::size_t mark = path.size();
+  std::ostringstream k;
+  write_key(k, key);
+  path += k.str();
+  if (const toml::table* t = value.as_table(); t && !t->empty()) {
+    path += '.';
+    for (const auto& [sub_key, sub_value] : *t) write_entry(os, path, sub_key.str(), sub_value, lead, separator, tail);
+  } else {
+    os << lead << path << " = ";
+    write_value(os, value);
+    os << tail;
+    lead = separator;
+  }
+  path.resize(mark);
+}
+
 void write_value(std::ostream& os, const toml::node& n) {
   if (const auto* f = n.as_floating_point()) {
     char buf[64];
@@ -496,15 +520,13 @@ void write_value(std::ostream& os, const toml::node& n) {
     }
     os << "]";
   } else if (const auto* t = n.as_table()) {
-    os << "{";
-    bool first = true;
-    for (const auto& [key, value] : *t) {
-      os << (first ? " " : ", ");
-      write_key(os, key.str());
-      os << " = ";
-      write_value(os, value);
-      first = false;
+    if (t->empty()) {
+      os << "{}";
+      return;
     }
+    std::string path;
+    std::string_view lead = "{ ";
+    for (const auto& [key, value] : *t) write_entry(os, path, key.str(), value, lead, ", ", "");
     os << " }";
   } else {
     n.visit([&](const auto& v) { os << v; });  // integers, booleans, dates and times
@@ -512,20 +534,13 @@ void write_value(std::ostream& os, const toml::node& n) {
 }
 
 void write_keys(std::ostream& os, const toml::table& t, std::span<const std::string_view> order) {
+  std::string path;
+  std::string_view lead;
   for (std::string_view k : order)
-    if (const toml::node* n = t.get(k)) {
-      write_key(os, k);
-      os << " = ";
-      write_value(os, *n);
-      os << "\n";
-    }
+    if (const toml::node* n = t.get(k)) write_entry(os, path, k, *n, lead, "", "\n");
   for (const auto& [key, value] : t)  // keys outside the schema, so that nothing is lost
-    if (std::find(order.begin(), order.end(), key.str()) == order.end()) {
-      write_key(os, key.str());
-      os << " = ";
-      write_value(os, value);
-      os << "\n";
-    }
+    if (std::find(order.begin(), order.end(), key.str()) == order.end())
+      write_entry(os, path, key.str(), value, lead, "", "\n");
 }
 
 }  // namespace
@@ -615,13 +630,10 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
 
 std::string format_toml(const toml::table& root, std::span<const OverrideSection> schema) {
   std::ostringstream os;
+  std::string path;
+  std::string_view lead;
   for (const auto& [key, value] : root)  // stray root keys must precede every table
-    if (!value.is_table() && !value.is_array_of_tables()) {
-      write_key(os, key.str());
-      os << " = ";
-      write_value(os, value);
-      os << "\n";
-    }
+    if (!value.is_table() && !value.is_array_of_tables()) write_entry(os, path, key.str(), value, lead, "", "\n");
   auto write_section = [&](std::string_view name, const toml::node& node, std::span<const std::string_view> keys) {
     if (const toml::table* t = node.as_table()) {
       os << "\n[";

@@ -1,0 +1,143 @@
+// sigran_bed: the SiGran side of the LIGGGHTS comparison (bench/compare_liggghts.py). Prepares or
+// exports a settled bed as CSV, times a fixed number of steps on it, and dumps the contact forces of the
+// first force evaluation, so that the script can set both codes the same task and compare their answers.
+#include <CLI/CLI.hpp>
+#include <omp.h>
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+#include "bed_scene.hpp"
+#include "sigran/io/binary_io.hpp"
+#include "sigran/io/checkpoint.hpp"
+#include "sigran/measure/packing.hpp"
+#include "sigran/micro/frame.hpp"
+
+namespace {
+
+using sigran::bench::Bed;
+using sigran::bench::BedPhysics;
+
+double peak_rss_bytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) * 1024.0;  // Linux: kilobytes
+}
+
+// The bed of a direct shear series' prepared sample (checkpoint/sample.ckpt): the split box's inner
+// length and width are `box_x`, `box_y`; its height 2 mm above the highest bead.
+Bed bed_from_checkpoint(const std::string& file, double box_x, double box_y) {
+  const std::string payload = sigran::read_checkpoint(file);
+  sigran::BinaryReader in(payload, "checkpoint " + file);
+  sigran::Simulation sim;
+  sim.load(in);
+  Bed bed;
+  bed.box = {box_x, box_y, 0.0};
+  const sigran::Particles& p = sim.particles;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const sigran::Vec3 x = p.position[i];
+    if (x.x - p.radius[i] < -1e-9 || x.x + p.radius[i] > box_x + 1e-9 || x.y - p.radius[i] < -1e-9 ||
+        x.y + p.radius[i] > box_y + 1e-9 || x.z - p.radius[i] < -1e-9)
+      throw std::runtime_error(file + ": bead " + std::to_string(i) + " is not inside the box [0, " +
+                               std::to_string(box_x) + "] x [0, " + std::to_string(box_y) + "] m");
+    bed.position.push_back(x);
+    bed.radius.push_back(p.radius[i]);
+    bed.box.z = std::max(bed.box.z, x.z + p.radius[i] + 2e-3);
+  }
+  return bed;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"sigran_bed: beds and timings for the LIGGGHTS comparison (bench/compare_liggghts.py)"};
+  app.require_subcommand(1);
+
+  std::size_t count = 20000;
+  std::string out_path, bed_path, checkpoint_path;
+  double box_x = 0.055, box_y = 0.055, restitution = 0.16, rolling_friction = 5e-6;
+  int threads = 1;
+  long steps = 1000, warmup = 200;
+
+  CLI::App* prepare = app.add_subcommand("prepare", "pour and settle a dense_bed of COUNT beads into a bed CSV");
+  prepare->add_option("--count", count, "beads")->check(CLI::Range(1, 10000000));
+  prepare->add_option("--out", out_path, "bed CSV to write")->required();
+
+  CLI::App* from_ckpt = app.add_subcommand("export", "write the prepared sample of a direct shear run as a bed CSV");
+  from_ckpt->add_option("--checkpoint", checkpoint_path, "RUNDIR/checkpoint/sample.ckpt")->required();
+  from_ckpt->add_option("--box", box_x, "inner length of the box, m (its width: --box-y)");
+  from_ckpt->add_option("--box-y", box_y, "inner width of the box, m");
+  from_ckpt->add_option("--out", out_path, "bed CSV to write")->required();
+
+  auto physics_options = [&](CLI::App* c) {
+    c->add_option("--bed", bed_path, "bed CSV")->required();
+    c->add_option("--restitution", restitution, "restitution coefficient, LIGGGHTS's mapping")->check(CLI::Range(0.001, 1.0));
+    c->add_option("--rolling-friction", rolling_friction, "rolling-resistance lever arm, m");
+  };
+  CLI::App* run = app.add_subcommand("run", "time STEPS steps on the bed; one JSON line on stdout");
+  physics_options(run);
+  run->add_option("--steps", steps, "timed steps")->check(CLI::Range(1L, 1000000000L));
+  run->add_option("--warmup", warmup, "untimed steps first (lists and contact history form)")->check(CLI::Range(0L, 1000000L));
+  run->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 4096));
+
+  CLI::App* forces = app.add_subcommand("forces", "contact forces of the first force evaluation, as CSV");
+  physics_options(forces);
+  forces->add_option("--out", out_path, "CSV: i,j (1-based, bed order; j = 0 for a wall),fn_x,fn_y,fn_z,f_x,f_y,f_z,overlap")->required();
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (prepare->parsed()) {
+      sigran::bench::BedSpec spec;
+      spec.count = count;
+      (void)sigran::bench::dense_bed_data(spec, out_path);
+      return 0;
+    }
+    if (from_ckpt->parsed()) {
+      sigran::bench::write_bed(bed_from_checkpoint(checkpoint_path, box_x, box_y), out_path, false);
+      return 0;
+    }
+    const Bed bed = sigran::bench::read_bed(bed_path);
+    BedPhysics physics = BedPhysics::liggghts(restitution);
+    physics.rolling_friction = rolling_friction;
+    sigran::Simulation sim = sigran::bench::bed_simulation(bed, physics);
+    if (forces->parsed()) {
+      omp_set_num_threads(1);
+      sim.initialise();  // evaluates the forces at the state as read
+      const sigran::MicroFrame f = sigran::capture_frame(sim, sigran::frame_baseline(sim), nullptr);
+      std::ofstream out(out_path);
+      out.precision(17);
+      out << "i,j,fn_x,fn_y,fn_z,f_x,f_y,f_z,overlap\n";
+      for (const sigran::ContactRecord& c : f.contacts) {
+        const double overlap = c.j >= 0 ? bed.radius[c.i] + bed.radius[c.j] - norm(c.point_i - c.point_j)
+                                        : bed.radius[c.i] - norm(c.point_i - c.point_j);
+        const sigran::Vec3 total = c.normal_force + c.tangential_force;
+        out << c.i + 1 << ',' << (c.j >= 0 ? c.j + 1 : 0) << ',' << c.normal_force.x << ',' << c.normal_force.y << ','
+            << c.normal_force.z << ',' << total.x << ',' << total.y << ',' << total.z << ',' << overlap << '\n';
+      }
+      if (!out) throw std::runtime_error("cannot write " + out_path);
+      return 0;
+    }
+    omp_set_num_threads(threads);
+    sim.initialise();
+    sim.run(static_cast<std::uint64_t>(warmup));
+    const auto t0 = std::chrono::steady_clock::now();
+    sim.run(static_cast<std::uint64_t>(steps));
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double n = static_cast<double>(sim.particles.size());
+    std::printf(
+        "{\"code\": \"sigran\", \"particles\": %zu, \"threads\": %d, \"steps\": %ld, \"seconds\": %.6g, "
+        "\"particle_steps_per_s\": %.6g, \"contacts_per_particle\": %.6g, \"time_step_s\": %.6g, \"skin_m\": %.6g, "
+        "\"peak_rss_bytes\": %.6g, \"lost\": %zu}\n",
+        sim.particles.size(), threads, steps, seconds, n * static_cast<double>(steps) / seconds,
+        sigran::coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, false), sim.time_step, sim.skin,
+        peak_rss_bytes(), sim.lost_particles());
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sigran_bed: error: %s\n", e.what());
+    return 1;
+  }
+}
