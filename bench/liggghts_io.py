@@ -255,7 +255,6 @@ def write_input(path, data_file, params, steps, dump_forces=None,
     a("fix grav all gravity %s vector 0 0 -1" % _g(p["gravity"]))
     a("fix integr all nve/sphere")
     a("timestep        %s" % _g(p["dt"]))
-    a("thermo_modify   norm no lost error")
 
     if dump_forces is not None:
         a("")
@@ -263,7 +262,8 @@ def write_input(path, data_file, params, steps, dump_forces=None,
         a("compute pgl all pair/gran/local id force force_normal delta")
         cols = " ".join("c_pgl[%d]" % k for k in range(1, len(PAIR_DUMP_COLUMNS) + 1))
         a("dump dpf all local 1 %s %s" % (dump_forces, cols))
-        a("thermo_style    custom step atoms ke")
+        a('dump_modify dpf format "%s"' % " ".join(["%.16e"] * len(PAIR_DUMP_COLUMNS)))
+        _thermo(a, "step atoms ke")
         a("run 0")
         a("undump dpf")
         if count_contacts:
@@ -275,7 +275,7 @@ def write_input(path, data_file, params, steps, dump_forces=None,
 
     a("")
     a("# timed run")
-    a("thermo_style    custom step atoms ke")
+    _thermo(a, "step atoms ke")
     a("thermo          %d" % max(steps, 1))
     a("run %d" % steps)
     _write_lines(path, L)
@@ -293,17 +293,23 @@ def _contact_count_block(a, p):
         a("compute cnnr all reduce ave c_cnn")
         a("variable zn equal c_cnnr")
         names.append("c_cnnr")
-    a("thermo_style    custom step atoms %s" % " ".join(names))
+    _thermo(a, "step atoms %s" % " ".join(names))
     a("run 0")
     a('print "SIGRAN_MEAN_CONTACTS ${zc}"')
     if p.get("near_gap") is not None:
         a('print "SIGRAN_MEAN_NEAR_CONTACTS ${zn}"')
-        a("thermo_style    custom step atoms")
+    _thermo(a, "step atoms")
+    if p.get("near_gap") is not None:
         a("uncompute cnnr")
         a("uncompute cnn")
-    a("thermo_style    custom step atoms")
     a("uncompute cnr")
     a("uncompute cn")
+
+
+def _thermo(a, columns):
+    # thermo_style resets thermo_modify, so repeat it after each one
+    a("thermo_style    custom %s" % columns)
+    a("thermo_modify   norm no lost error")
 
 
 def _write_lines(path, lines):
@@ -318,9 +324,9 @@ def _write_lines(path, lines):
 def run_liggghts(input_path, ranks, cwd, timeout=None, extra_mpi_args=()):
     """Run ``mpirun --allow-run-as-root -np ranks liggghts -in input_path``.
 
-    Every rank runs under ``/usr/bin/time -f "maxrss_kb %M"``; stdout goes to
-    ``cwd/liggghts.stdout``, stderr (where time writes) to
-    ``cwd/liggghts.stderr``, the LIGGGHTS log to ``cwd/log.liggghts``.
+    Every rank runs under ``/usr/bin/time -f "maxrss_kb %M"``.  With
+    B = basename(input_path): stdout goes to ``cwd/B.stdout``, stderr (where
+    time writes) to ``cwd/B.stderr``, the LIGGGHTS log to ``cwd/B.log``.
 
     Returns a dict:
       loop_seconds, procs, steps, atoms   from the last "Loop time of ..."
@@ -340,9 +346,10 @@ def run_liggghts(input_path, ranks, cwd, timeout=None, extra_mpi_args=()):
         raise ValueError("ranks must be >= 1")
     cwd = os.path.abspath(cwd)
     input_path = os.path.abspath(input_path)
-    out_path = os.path.join(cwd, "liggghts.stdout")
-    err_path = os.path.join(cwd, "liggghts.stderr")
-    log_path = os.path.join(cwd, "log.liggghts")
+    stem = os.path.join(cwd, os.path.basename(input_path))
+    out_path = stem + ".stdout"
+    err_path = stem + ".stderr"
+    log_path = stem + ".log"
     cmd = (["mpirun", "--allow-run-as-root", "-np", str(ranks)]
            + list(extra_mpi_args)
            + ["/usr/bin/time", "-f", "maxrss_kb %M",

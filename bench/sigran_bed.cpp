@@ -93,7 +93,8 @@ int main(int argc, char** argv) {
     if (prepare->parsed()) {
       sigran::bench::BedSpec spec;
       spec.count = count;
-      (void)sigran::bench::dense_bed_data(spec, out_path);
+      // Written again: a cache of an older format (no "# box" line) gets its box recorded.
+      sigran::bench::write_bed(sigran::bench::dense_bed_data(spec, out_path), out_path, false);
       return 0;
     }
     if (from_ckpt->parsed()) {

@@ -44,7 +44,9 @@ struct ContactForces {
   bool sliding = false;
 };
 
-inline ContactForces contact_force(const PairParams& p, const ContactGeometry& g, TangentialHistory& h,
+// Always inlined: called once per contact from the force loops, where a call (and the returned struct on
+// the stack) cost about a third of the pair loop (perf, dense_bed 20k).
+[[gnu::always_inline]] inline ContactForces contact_force(const PairParams& p, const ContactGeometry& g, TangentialHistory& h,
                                    double dt) {
   ContactForces out;
   const Vec3& n = g.normal;

@@ -1,0 +1,306 @@
+#!/usr/bin/python3
+"""SiGran against LIGGGHTS 3.8 on the same dense, settled bed of glass beads, side by side.
+
+For each bed size (default about 20 000 and about 100 000 beads): prepares (or reads from its cache) one
+settled packing of the seed paper's beads in a closed steel box (bench/bed_scene.hpp), gives the same
+positions to both codes with the closest common physics (Hertz, tangential history, constant-torque /
+`cdt` rolling resistance, gravity, the same time step and skin, damping from one restitution coefficient
+through LIGGGHTS's mapping, which SiGran offers as `restitution_model = "liggghts"`), then:
+
+1. checks the physics: the contact forces of the first force evaluation from an identical state (the
+   bed with seeded random velocities and spins) are dumped from both codes; the contact sets must be the
+   same and the normal force of every contact, and the summed normal contact force of every particle, must
+   agree to --tolerance (default 1e-6) relative. Where the damping beats the elastic force (nanometre
+   overlaps at rest), LIGGGHTS's normal force pulls and ours is clamped at zero (physics.md): those contacts
+   are counted and ours must be zero there;
+2. times a fixed number of steps in each code on 1 and 2 threads (OpenMP here, MPI ranks for LIGGGHTS),
+   --repeats times each, interleaved, and prints the medians: particle-steps per second, peak resident
+   memory, contacts per particle, and our ratio to LIGGGHTS.
+
+The table goes to stdout and, with --out, to a results file with the date, CPU and compiler. Exit status 1
+when the force check fails. Run it on a quiet machine: every figure is a ratio measured in this one run.
+Usage: bench/compare_liggghts.py [--sizes 20000,100000] [--steps 1000] [--repeats 3] [--out FILE]
+"""
+
+import argparse
+import csv
+import datetime
+import json
+import math
+import os
+import platform
+import random
+import statistics
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+import liggghts_io  # noqa: E402
+
+RESTITUTION = 0.16          # about the seed's beta = 1 (physics.md)
+ROLLING_LEVER_ARM = 5e-6    # m, the seed's mu_r
+D50 = 1.01e-3               # m, the seed's median diameter: LIGGGHTS's dimensionless rolling coefficient
+                            # is mu_r / R* at the median bead (R* = d50/4 between beads, d50/2 at a wall)
+
+
+def fail(msg):
+    print("compare_liggghts: error: " + msg, file=sys.stderr)
+    sys.exit(2)
+
+
+def sh(cmd, **kw):
+    r = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    if r.returncode != 0:
+        fail("%s failed (exit %d): %s" % (" ".join(cmd), r.returncode, (r.stderr or r.stdout).strip()[-2000:]))
+    return r.stdout
+
+
+def read_bed(path):
+    box, rows = None, []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("# box"):
+                box = [float(v) for v in line.split()[2:5]]
+            elif line and line[0] not in "#x":
+                rows.append([float(v) for v in line.strip().split(",")])
+    if box is None:
+        fail(path + ": no '# box' line (write beds with sigran_bed)")
+    return box, rows
+
+
+def with_velocities(src, dst, seed, speed):
+    """The bed with seeded random velocities (sd `speed` m/s per component) and spins (sd speed / 1 mm
+    rad/s), written with repr() so that both codes read the same doubles."""
+    box, rows = read_bed(src)
+    rng = random.Random(seed)
+    with open(dst, "w") as f:
+        f.write("# box %r %r %r\n" % tuple(box))
+        f.write("x,y,z,radius,vx,vy,vz,wx,wy,wz\n")
+        for r in rows:
+            v = [rng.gauss(0.0, speed) for _ in range(3)] + [rng.gauss(0.0, speed / 1e-3) for _ in range(3)]
+            f.write(",".join(repr(x) for x in r[:4] + v) + "\n")
+    return box, rows
+
+
+def liggghts_params(box, dt, skin):
+    return {
+        "dt": dt,
+        "skin": skin,
+        "walls": {"xlo": 0.0, "xhi": box[0], "ylo": 0.0, "yhi": box[1], "zlo": 0.0, "zhi": box[2]},
+        "restitution": RESTITUTION,
+        "rolling_friction": (ROLLING_LEVER_ARM / (D50 / 4), ROLLING_LEVER_ARM / (D50 / 2)),
+    }
+
+
+def write_liggghts_data(bed_path, data_path):
+    box, rows = read_bed(bed_path)
+    vel = [r[4:7] for r in rows] if len(rows[0]) == 10 else None
+    ang = [r[7:10] for r in rows] if len(rows[0]) == 10 else None
+    liggghts_io.write_data(data_path, [r[:3] for r in rows], [r[3] for r in rows], (0.0, 0.0, 0.0), box, 2450.0,
+                           velocities=vel, angular_velocities=ang)
+    return box, len(rows)
+
+
+def pair_forces_ours(path):
+    out = {}
+    with open(path) as f:
+        for row in csv.DictReader(f):
+            i, j = int(row["i"]), int(row["j"])
+            if j == 0:
+                continue  # a wall: LIGGGHTS cannot dump primitive-wall contacts
+            fn = (float(row["fn_x"]), float(row["fn_y"]), float(row["fn_z"]))
+            out[(i, j)] = fn
+    return out
+
+
+def normalise(contacts):
+    """{(min id, max id): normal force on the smaller id}."""
+    res = {}
+    for (i, j), fn in contacts.items():
+        res[(i, j) if i < j else (j, i)] = fn if i < j else tuple(-c for c in fn)
+    return res
+
+
+def force_check(sigran_bed, bed_path, work, tolerance, speed):
+    bed_v = os.path.join(work, "bed_velocities.csv")
+    box, beads = with_velocities(bed_path, bed_v, 7, speed)
+    ours_csv = os.path.join(work, "forces_sigran.csv")
+    sh([sigran_bed, "forces", "--bed", bed_v, "--restitution", str(RESTITUTION), "--out", ours_csv])
+    info = json.loads(sh([sigran_bed, "run", "--bed", bed_v, "--steps", "1", "--warmup", "0"]))
+    data = os.path.join(work, "bed_velocities.data")
+    _, n = write_liggghts_data(bed_v, data)
+    dump = os.path.join(work, "forces_liggghts.txt")
+    inp = os.path.join(work, "forces.in")
+    liggghts_io.write_input(inp, data, liggghts_params(box, info["time_step_s"], info["skin_m"]), 0, dump_forces=dump)
+    liggghts_io.run_liggghts(inp, 1, work)
+    lig = normalise({(int(r[0]), int(r[1])): tuple(r[2:5]) for r in liggghts_io.read_pair_dump(dump)})
+    ours = normalise(pair_forces_ours(ours_csv))
+    only_ours, only_lig = set(ours) - set(lig), set(lig) - set(ours)
+    worst_contact, sums_o, sums_l, scale = 0.0, [[0.0] * 3 for _ in range(n + 1)], [[0.0] * 3 for _ in range(n + 1)], [0.0] * (n + 1)
+    attractive, worst_clamped = 0, 0.0
+    for key in set(ours) & set(lig):
+        fo, fl = ours[key], lig[key]
+        i, j = key
+        d = [beads[i - 1][k] - beads[j - 1][k] for k in range(3)]
+        if sum(a * b for a, b in zip(fl, d)) < 0.0:
+            # Damping beats the elastic force: LIGGGHTS (limitForce off) pulls, SiGran clamps the normal
+            # force at zero (physics.md). Counted, and ours must be zero; the sums take LIGGGHTS's clamped.
+            attractive += 1
+            worst_clamped = max(worst_clamped, math.sqrt(sum(c * c for c in fo)) / math.sqrt(sum(c * c for c in fl)))
+            fl = (0.0, 0.0, 0.0)
+            continue
+        mag = math.sqrt(sum(c * c for c in fl))
+        diff = math.sqrt(sum((a - b) ** 2 for a, b in zip(fo, fl)))
+        worst_contact = max(worst_contact, diff / mag if mag > 0 else diff)
+        for k in range(3):
+            sums_o[i][k] += fo[k]; sums_o[j][k] -= fo[k]
+            sums_l[i][k] += fl[k]; sums_l[j][k] -= fl[k]
+        scale[i] += mag; scale[j] += mag
+    # Per particle: the summed normal contact force, relative to the sum of its contacts' magnitudes (a
+    # net force near zero, a bead in equilibrium, would make a relative error of the net force meaningless).
+    worst_particle = max((math.sqrt(sum((a - b) ** 2 for a, b in zip(sums_o[i], sums_l[i]))) / scale[i]
+                          for i in range(1, n + 1) if scale[i] > 0), default=0.0)
+    ok = (not only_ours and not only_lig and worst_contact <= tolerance and worst_particle <= tolerance
+          and worst_clamped <= tolerance)
+    return {"particles": n, "pair_contacts": len(ours), "only_sigran": len(only_ours), "only_liggghts": len(only_lig),
+            "max_rel_contact": worst_contact, "max_rel_particle": worst_particle, "attractive": attractive,
+            "max_rel_clamped": worst_clamped, "ok": ok}
+
+
+def run_ours(sigran_bed, bed, steps, threads):
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads), OMP_PROC_BIND="false")
+    r = json.loads(sh([sigran_bed, "run", "--bed", bed, "--steps", str(steps), "--warmup", "0", "--threads",
+                       str(threads), "--restitution", str(RESTITUTION)], env=env))
+    return r["particle_steps_per_s"], r["peak_rss_bytes"], r
+
+
+def run_lig(work, data, box, n, dt, skin, steps, ranks):
+    inp = os.path.join(work, "timed_%d.in" % ranks)
+    liggghts_io.write_input(inp, data, liggghts_params(box, dt, skin), steps, ranks=ranks)
+    r = liggghts_io.run_liggghts(inp, ranks, work)
+    return n * steps / r["loop_seconds"], r["peak_rss_bytes"], r
+
+
+def compiler():
+    try:
+        return subprocess.run(["c++", "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+    except OSError:
+        return "unknown"
+
+
+def cpu_model():
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def liggghts_version():
+    return subprocess.run(["dpkg-query", "-W", "-f", "${Version}", "liggghts"], capture_output=True, text=True).stdout or "?"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--sizes", default="20000,100000", help="bed sizes (beads), comma-separated")
+    ap.add_argument("--bed", action="append", default=[], metavar="SIZE=CSV",
+                    help="use this bed CSV for SIZE instead of preparing one (e.g. a series' sample, sigran_bed export)")
+    ap.add_argument("--steps", type=int, default=1000, help="timed steps per run")
+    ap.add_argument("--repeats", type=int, default=3, help="runs per code and thread count (median reported)")
+    ap.add_argument("--threads", default="1,2", help="thread (rank) counts")
+    ap.add_argument("--tolerance", type=float, default=1e-6, help="relative agreement of the normal forces")
+    ap.add_argument("--check-speed", type=float, default=1e-4,
+                    help="sd of the force check's random velocities, m/s (spins: this / 1 mm, rad/s)")
+    ap.add_argument("--sigran-bed", default=os.path.join(ROOT, "build/release/bench/sigran_bed"))
+    ap.add_argument("--work", default=os.path.join(ROOT, "build/bench-liggghts"), help="beds, inputs, dumps")
+    ap.add_argument("--label", default="", help="a note for the results file (what this build changed)")
+    ap.add_argument("--out", help="results file to write (bench/results/DATE-liggghts-*.txt)")
+    ap.add_argument("--skip-liggghts-timing", action="store_true", help="time SiGran only (after a change)")
+    a = ap.parse_args()
+    if not os.access(a.sigran_bed, os.X_OK):
+        fail(a.sigran_bed + ": not built (cmake --preset release && cmake --build --preset release --target sigran_bed)")
+    if subprocess.run(["which", "liggghts"], capture_output=True).returncode != 0:
+        fail("liggghts not found (apt-get install liggghts openmpi-bin)")
+    try:
+        sizes = [int(s) for s in a.sizes.split(",") if s]
+        threads = [int(t) for t in a.threads.split(",") if t]
+        given = dict((int(k), v) for k, v in (b.split("=", 1) for b in a.bed))
+    except ValueError as e:
+        fail("--sizes/--threads/--bed: %s" % e)
+    os.makedirs(a.work, exist_ok=True)
+    lines = []
+
+    def out(s=""):
+        print(s, flush=True)
+        lines.append(s)
+
+    out("# SiGran vs LIGGGHTS %s, %s" % (liggghts_version(), datetime.datetime.now().astimezone().isoformat(timespec="seconds")))
+    out("# CPU: %s, %d cores; compiler: %s; sigran_bed: %s" % (cpu_model(), os.cpu_count(), compiler(), a.sigran_bed))
+    commit = subprocess.run(["git", "-C", ROOT, "log", "-1", "--format=%h %s"], capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True).stdout.strip()
+    out("# commit: %s%s" % (commit[:100], " (+ uncommitted changes)" if dirty else ""))
+    if a.label:
+        out("# " + a.label)
+    out("# %d timed steps per run from the bed at rest, median of %d runs; restitution %g (LIGGGHTS's mapping), "
+        "rolling lever arm %g m (LIGGGHTS: mu_r / R* at d50)" % (a.steps, a.repeats, RESTITUTION, ROLLING_LEVER_ARM))
+    all_ok = True
+    for size in sizes:
+        work = os.path.join(a.work, str(size))
+        os.makedirs(work, exist_ok=True)
+        bed = given.get(size) or os.path.join(a.work, "bed_%d.csv" % size)
+        if not os.path.exists(bed):
+            print("compare_liggghts: preparing a bed of %d beads (%s); minutes" % (size, bed), file=sys.stderr, flush=True)
+            sh([a.sigran_bed, "prepare", "--count", str(size), "--out", bed])
+        fc = force_check(a.sigran_bed, bed, work, a.tolerance, a.check_speed)
+        all_ok &= fc["ok"]
+        out("")
+        out("## bed %s: %d beads" % (os.path.basename(bed), fc["particles"]))
+        out("force check (first evaluation; random velocities, sd %g m/s, and spins): %d pair contacts, %d only in SiGran, "
+            "%d only in LIGGGHTS; normal force max relative difference per contact %.2e, per particle %.2e; %d contacts "
+            "where damping beats the elastic force (LIGGGHTS pulls, SiGran clamps at 0: ours/theirs %.1e): %s"
+            % (a.check_speed, fc["pair_contacts"], fc["only_sigran"], fc["only_liggghts"], fc["max_rel_contact"],
+               fc["max_rel_particle"], fc["attractive"], fc["max_rel_clamped"],
+               "PASS" if fc["ok"] else "FAIL (tolerance %g)" % a.tolerance))
+        box = read_bed(bed)[0]
+        data = os.path.join(work, "bed.data")
+        _, n = write_liggghts_data(bed, data)
+        info = json.loads(sh([a.sigran_bed, "run", "--bed", bed, "--steps", "1", "--warmup", "0"]))
+        dt, skin = info["time_step_s"], info["skin_m"]
+        out("time step %.4g s, skin %.4g m; pair contacts per particle at rest %.3f" % (dt, skin, 2.0 * fc["pair_contacts"] / n))
+        out("| code | threads | particle-steps/s | peak memory (MB) | contacts/particle | vs LIGGGHTS, same threads |")
+        out("|---|---|---|---|---|---|")
+        for t in threads:
+            ours, lig = [], []
+            for _ in range(a.repeats):  # interleaved, so that a drift of the machine hits both
+                ours.append(run_ours(a.sigran_bed, bed, a.steps, t))
+                if not a.skip_liggghts_timing:
+                    lig.append(run_lig(work, data, box, n, dt, skin, a.steps, t))
+            o_rate = statistics.median(r[0] for r in ours)
+            o_mem = statistics.median(r[1] for r in ours)
+            z = ours[-1][2]["contacts_per_particle"]
+            if lig:
+                l_rate = statistics.median(r[0] for r in lig)
+                l_mem = statistics.median(r[1] for r in lig)
+                out("| LIGGGHTS | %d | %.3g | %.0f | - | 1 |" % (t, l_rate, l_mem / 1e6))
+                out("| SiGran | %d | %.3g | %.0f | %.2f | %.2fx speed, %.2fx memory |"
+                    % (t, o_rate, o_mem / 1e6, z, o_rate / l_rate, o_mem / l_mem))
+            else:
+                out("| SiGran | %d | %.3g | %.0f | %.2f | - |" % (t, o_rate, o_mem / 1e6, z))
+            if t == threads[0]:
+                base_rate = o_rate
+            else:
+                out("| SiGran | %d vs %d | %.2fx | | | |" % (t, threads[0], o_rate / base_rate))
+    if a.out:
+        with open(a.out, "w") as f:
+            f.write("\n".join(lines) + "\n")
+        print("compare_liggghts: wrote " + a.out)
+    return 0 if all_ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
