@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   std::size_t count = 20000;
-  std::string out_path, bed_path, checkpoint_path;
+  std::string out_path, bed_path, checkpoint_path, state_path;
   double box_x = 0.055, box_y = 0.055, restitution = 0.16, rolling_friction = 5e-6;
   int threads = 1;
   long steps = 1000, warmup = 200;
@@ -83,6 +83,8 @@ int main(int argc, char** argv) {
   run->add_option("--steps", steps, "timed steps")->check(CLI::Range(1L, 1000000000L));
   run->add_option("--warmup", warmup, "untimed steps first (lists and contact history form)")->check(CLI::Range(0L, 1000000L));
   run->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 4096));
+  run->add_option("--state-out", state_path,
+                  "CSV of the final state (x,y,z,vx,vy,vz,wx,wy,wz per bead, 17 digits), to compare builds");
 
   CLI::App* forces = app.add_subcommand("forces", "contact forces of the first force evaluation, as CSV");
   physics_options(forces);
@@ -128,14 +130,25 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     sim.run(static_cast<std::uint64_t>(steps));
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!state_path.empty()) {
+      std::ofstream out(state_path);
+      out.precision(17);
+      out << "x,y,z,vx,vy,vz,wx,wy,wz\n";
+      const sigran::Particles& p = sim.particles;
+      for (std::size_t i = 0; i < p.size(); ++i)
+        out << p.position[i].x << ',' << p.position[i].y << ',' << p.position[i].z << ',' << p.velocity[i].x << ','
+            << p.velocity[i].y << ',' << p.velocity[i].z << ',' << p.angular_velocity[i].x << ','
+            << p.angular_velocity[i].y << ',' << p.angular_velocity[i].z << '\n';
+      if (!out) throw std::runtime_error("cannot write " + state_path);
+    }
     const double n = static_cast<double>(sim.particles.size());
     std::printf(
         "{\"code\": \"sigran\", \"particles\": %zu, \"threads\": %d, \"steps\": %ld, \"seconds\": %.6g, "
         "\"particle_steps_per_s\": %.6g, \"contacts_per_particle\": %.6g, \"time_step_s\": %.6g, \"skin_m\": %.6g, "
-        "\"peak_rss_bytes\": %.6g, \"lost\": %zu}\n",
+        "\"list_entries_per_particle\": %.6g, \"peak_rss_bytes\": %.6g, \"lost\": %zu}\n",
         sim.particles.size(), threads, steps, seconds, n * static_cast<double>(steps) / seconds,
         sigran::coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, false), sim.time_step, sim.skin,
-        peak_rss_bytes(), sim.lost_particles());
+        static_cast<double>(sim.neighbors().pairs.neighbors.size()) / n, peak_rss_bytes(), sim.lost_particles());
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sigran_bed: error: %s\n", e.what());

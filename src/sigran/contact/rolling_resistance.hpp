@@ -4,6 +4,7 @@
 // so the torque can never reverse w_r and chatter around zero.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include "sigran/core/vec3.hpp"
@@ -21,7 +22,7 @@ inline Result resistance(double mu_r, double elastic_normal_force, const Vec3& w
   const double w2 = norm2(w_rel);
   if (mu_r <= 0.0 || w2 == 0.0) return r;
   const double w = std::sqrt(w2);
-  const double magnitude = std::fmin(mu_r * elastic_normal_force, inertia_eff * w / dt);
+  const double magnitude = std::min(mu_r * elastic_normal_force, inertia_eff * w / dt);  // not fmin: a libm call
   r.torque_on_i = (-magnitude / w) * w_rel;
   r.dissipated = magnitude * w * dt;
   return r;

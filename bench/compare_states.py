@@ -1,0 +1,41 @@
+#!/usr/bin/python3
+"""Compares two final states written by `sigran_bed run --state-out` (same bed, steps and threads, two
+builds): the largest position difference in units of the smallest bead radius of the bed, and the
+largest velocity and spin differences relative to the largest speed and spin of the reference.
+Usage: bench/compare_states.py REFERENCE.csv OTHER.csv [--bed BED.csv] [--tolerance 1e-6]
+Exit status 1 when the position difference exceeds the tolerance (relative to the smallest radius)."""
+import argparse
+import csv
+import math
+import sys
+
+
+def load(path):
+    with open(path) as f:
+        return [[float(v) for v in row.values()] for row in csv.DictReader(f)]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("reference")
+    ap.add_argument("other")
+    ap.add_argument("--radius", type=float, default=2.5e-4, help="length scale of positions, m (default 0.25 mm)")
+    ap.add_argument("--tolerance", type=float, default=1e-6)
+    a = ap.parse_args()
+    ref, oth = load(a.reference), load(a.other)
+    if len(ref) != len(oth):
+        print("compare_states: %d beads against %d" % (len(ref), len(oth)), file=sys.stderr)
+        return 2
+    dx = max(math.dist(r[0:3], o[0:3]) for r, o in zip(ref, oth)) / a.radius
+    vmax = max(math.hypot(*r[3:6]) for r in ref) or 1.0
+    wmax = max(math.hypot(*r[6:9]) for r in ref) or 1.0
+    dv = max(math.dist(r[3:6], o[3:6]) for r, o in zip(ref, oth)) / vmax
+    dw = max(math.dist(r[6:9], o[6:9]) for r, o in zip(ref, oth)) / wmax
+    same = all(r == o for r, o in zip(ref, oth))
+    print("%d beads: %s; max |dx| / r_min %.2e, max |dv| / max |v| %.2e, max |dw| / max |w| %.2e"
+          % (len(ref), "identical" if same else "differ", dx, dv, dw))
+    return 0 if dx <= a.tolerance else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
