@@ -221,10 +221,14 @@ def main():
     ap.add_argument("--label", default="", help="a note for the results file (what this build changed)")
     ap.add_argument("--out", help="results file to write (bench/results/DATE-liggghts-*.txt)")
     ap.add_argument("--skip-liggghts-timing", action="store_true", help="time SiGran only (after a change)")
+    ap.add_argument("--check-only", action="store_true", help="the force check only, no timing (the test suite's use)")
     a = ap.parse_args()
     if not os.access(a.sigran_bed, os.X_OK):
         fail(a.sigran_bed + ": not built (cmake --preset release && cmake --build --preset release --target sigran_bed)")
     if subprocess.run(["which", "liggghts"], capture_output=True).returncode != 0:
+        if a.check_only:  # the test suite: skipped, not failed, on a machine without LIGGGHTS
+            print("compare_liggghts: skipped: liggghts not found (apt-get install liggghts openmpi-bin)")
+            return 77
         fail("liggghts not found (apt-get install liggghts openmpi-bin)")
     try:
         sizes = [int(s) for s in a.sizes.split(",") if s]
@@ -266,6 +270,8 @@ def main():
             % (a.check_speed, fc["pair_contacts"], fc["only_sigran"], fc["only_liggghts"], fc["max_rel_contact"],
                fc["max_rel_particle"], fc["attractive"], fc["max_rel_clamped"],
                "PASS" if fc["ok"] else "FAIL (tolerance %g)" % a.tolerance))
+        if a.check_only:
+            continue
         box = read_bed(bed)[0]
         data = os.path.join(work, "bed.data")
         _, n = write_liggghts_data(bed, data)
