@@ -40,8 +40,9 @@ Bed bed_from_checkpoint(const std::string& file, double box_x, double box_y) {
   const sigran::Particles& p = sim.particles;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const sigran::Vec3 x = p.position[i];
-    if (x.x - p.radius[i] < -1e-9 || x.x + p.radius[i] > box_x + 1e-9 || x.y - p.radius[i] < -1e-9 ||
-        x.y + p.radius[i] > box_y + 1e-9 || x.z - p.radius[i] < -1e-9)
+    constexpr double kOverlap = 1e-6;  // m: beads press into the walls by nanometres at rest
+    if (x.x - p.radius[i] < -kOverlap || x.x + p.radius[i] > box_x + kOverlap || x.y - p.radius[i] < -kOverlap ||
+        x.y + p.radius[i] > box_y + kOverlap || x.z - p.radius[i] < -kOverlap)
       throw std::runtime_error(file + ": bead " + std::to_string(i) + " is not inside the box [0, " +
                                std::to_string(box_x) + "] x [0, " + std::to_string(box_y) + "] m");
     bed.position.push_back(x);
