@@ -460,7 +460,9 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
     const double mean = sum / static_cast<double>(window);
     out.consolidation.stress = mean;
     out.consolidation.deviation = mean / normal_stress - 1.0;
-    report(progress, "consolidation", std::min(1.0, (sim.time() - st.t_start) / max_time), sim);
+    // Progress as the platen's share of the target stress (capped below 1 while it settles): the time
+    // budget max_time says nothing about how far a long full-scale consolidation has come.
+    report(progress, "consolidation", std::clamp(mean / normal_stress, 0.0, 0.99), sim);
     if (std::fabs(out.consolidation.deviation) < s.stress_tolerance) {
       if (!st.restored) {
         set_contacts(sim, s, s.sliding_friction);
