@@ -17,9 +17,9 @@ target_link_libraries(sigran_bed PRIVATE sigran_bed_scene sigran_warnings)
 # The physics of the comparison as a test: on a 500-bead bed at real stiffness (tests/data/bed_500.csv,
 # prepared by `sigran_bed prepare --count 500`), the normal contact forces of the first evaluation agree
 # with LIGGGHTS's to 1e-6 relative, per contact and per particle; skipped (77) where LIGGGHTS is missing.
-if(SIGRAN_BUILD_TESTS AND EXISTS /usr/bin/python3)
+if(SIGRAN_BUILD_TESTS AND EXISTS "${SIGRAN_PLOT_PYTHON}")
   add_test(NAME bench.forces_agree_with_liggghts
-           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/compare_liggghts.py --check-only --sizes 500
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/compare_liggghts.py --check-only --sizes 500
                    --bed 500=${PROJECT_SOURCE_DIR}/tests/data/bed_500.csv --sigran-bed $<TARGET_FILE:sigran_bed>
                    --work ${CMAKE_CURRENT_BINARY_DIR}/liggghts_check)
   set_tests_properties(bench.forces_agree_with_liggghts PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -3,6 +3,7 @@
 // the bed CSV that caches it (and carries it to LIGGGHTS).
 #include "bed_scene.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -126,7 +127,8 @@ Simulation dense_bed(const BedSpec& spec, const std::string& cache) {
 Simulation bed_simulation(const Bed& bed, const BedPhysics& physics) {
   Simulation sim = empty_box(bed.box, kGlassE, physics);
   for (std::size_t i = 0; i < bed.position.size(); ++i)
-    sim.particles.add(bed.position[i], bed.velocity[i], bed.angular_velocity[i], bed.radius[i], 2450.0, 0);
+    sim.particles.add(bed.position[i], i < bed.velocity.size() ? bed.velocity[i] : Vec3{},
+                      i < bed.angular_velocity.size() ? bed.angular_velocity[i] : Vec3{}, bed.radius[i], 2450.0, 0);
   return sim;
 }
 
@@ -152,11 +154,11 @@ Bed read_bed(const std::string& path) {
     std::istringstream row(line);
     std::string cell;
     while (std::getline(row, cell, ',')) {
-      try {
-        v.push_back(std::stod(cell));
-      } catch (const std::exception&) {
-        throw bad("'" + cell + "' is not a number");
-      }
+      double x = 0.0;
+      const char* end = cell.data() + cell.size();
+      const auto [ptr, ec] = std::from_chars(cell.data(), end, x);
+      if (ec != std::errc() || ptr != end || !std::isfinite(x)) throw bad("'" + cell + "' is not a finite number");
+      v.push_back(x);
     }
     if (v.size() != 4 && v.size() != 10) throw bad("a bead needs x,y,z,radius or those and vx,vy,vz,wx,wy,wz");
     if (!(v[3] > 0.0)) throw bad("the radius must be positive");

@@ -30,6 +30,7 @@ import math
 import os
 import platform
 import random
+import shutil
 import statistics
 import subprocess
 import sys
@@ -43,6 +44,7 @@ RESTITUTION = 0.16          # about the seed's beta = 1 (physics.md)
 ROLLING_LEVER_ARM = 5e-6    # m, the seed's mu_r
 D50 = 1.01e-3               # m, the seed's median diameter: LIGGGHTS's dimensionless rolling coefficient
                             # is mu_r / R* at the median bead (R* = d50/4 between beads, d50/2 at a wall)
+GLASS_E, GLASS_NU = 6.89e10, 0.21  # Pa, the beads' (both codes' defaults in this comparison)
 
 
 def fail(msg):
@@ -63,7 +65,7 @@ def read_bed(path):
         for line in f:
             if line.startswith("# box"):
                 box = [float(v) for v in line.split()[2:5]]
-            elif line and line[0] not in "#x":
+            elif line.strip() and line[0] not in "#x":
                 rows.append([float(v) for v in line.strip().split(",")])
     if box is None:
         fail(path + ": no '# box' line (write beds with sigran_bed)")
@@ -104,6 +106,7 @@ def write_liggghts_data(bed_path, data_path):
 
 
 def pair_forces_ours(path):
+    """{(i, j): normal force on i} of the pair contacts in a `sigran_bed forces` CSV (walls left out)."""
     out = {}
     with open(path) as f:
         for row in csv.DictReader(f):
@@ -124,6 +127,10 @@ def normalise(contacts):
 
 
 def force_check(sigran_bed, bed_path, work, tolerance, speed):
+    """Pair contacts only: LIGGGHTS cannot dump primitive-wall contacts. Every difference is measured
+    against the contact's |elastic| + |damping| normal force (the elastic part 4/3 E* sqrt(R*) delta^1.5 from
+    the bed and LIGGGHTS's delta, the damping part LIGGGHTS's total minus it): the total can nearly vanish
+    where the damping cancels the elastic force, and the elastic force is tiny where the damping dominates."""
     bed_v = os.path.join(work, "bed_velocities.csv")
     box, beads = with_velocities(bed_path, bed_v, 7, speed)
     ours_csv = os.path.join(work, "forces_sigran.csv")
@@ -135,31 +142,40 @@ def force_check(sigran_bed, bed_path, work, tolerance, speed):
     inp = os.path.join(work, "forces.in")
     liggghts_io.write_input(inp, data, liggghts_params(box, info["time_step_s"], info["skin_m"]), 0, dump_forces=dump)
     liggghts_io.run_liggghts(inp, 1, work)
-    lig = normalise({(int(r[0]), int(r[1])): tuple(r[2:5]) for r in liggghts_io.read_pair_dump(dump)})
+    rows = liggghts_io.read_pair_dump(dump)
+    lig = normalise({(int(r[0]), int(r[1])): tuple(r[2:5]) for r in rows})
+    delta = {(min(int(r[0]), int(r[1])), max(int(r[0]), int(r[1]))): r[8] for r in rows}
     ours = normalise(pair_forces_ours(ours_csv))
     only_ours, only_lig = set(ours) - set(lig), set(lig) - set(ours)
-    worst_contact, sums_o, sums_l, scale = 0.0, [[0.0] * 3 for _ in range(n + 1)], [[0.0] * 3 for _ in range(n + 1)], [0.0] * (n + 1)
-    attractive, worst_clamped = 0, 0.0
-    for key in set(ours) & set(lig):
-        fo, fl = ours[key], lig[key]
+    e_star = GLASS_E / (2.0 * (1.0 - GLASS_NU ** 2))
+    sums_o, sums_l, scale = [[0.0] * 3 for _ in range(n + 1)], [[0.0] * 3 for _ in range(n + 1)], [0.0] * (n + 1)
+    worst_contact, attractive, worst_clamped = 0.0, 0, 0.0
+    for key in set(ours) | set(lig):
         i, j = key
+        fo, fl = ours.get(key, (0.0, 0.0, 0.0)), lig.get(key, (0.0, 0.0, 0.0))
+        ri, rj = beads[i - 1][3], beads[j - 1][3]
+        r_eff = ri * rj / (ri + rj)
+        dn = delta.get(key, ri + rj - math.dist(beads[i - 1][:3], beads[j - 1][:3]))
+        elastic = 4.0 / 3.0 * e_star * math.sqrt(r_eff) * max(dn, 0.0) ** 1.5
         d = [beads[i - 1][k] - beads[j - 1][k] for k in range(3)]
-        if sum(a * b for a, b in zip(fl, d)) < 0.0:
+        along = sum(a * b for a, b in zip(fl, d)) / math.sqrt(sum(c * c for c in d))  # signed, + pushes i off j
+        magnitude = elastic + abs(along - elastic)
+        if key in lig and along < 0.0:
             # Damping beats the elastic force: LIGGGHTS (limitForce off) pulls, SiGran clamps the normal
-            # force at zero (physics.md). Counted, and ours must be zero; the sums take LIGGGHTS's clamped.
+            # force at zero (physics.md). Counted; ours must be zero (to the tolerance), and the particle
+            # sums take LIGGGHTS's force clamped as well.
             attractive += 1
-            worst_clamped = max(worst_clamped, math.sqrt(sum(c * c for c in fo)) / math.sqrt(sum(c * c for c in fl)))
+            worst_clamped = max(worst_clamped, math.sqrt(sum(c * c for c in fo)) / magnitude if magnitude > 0 else 0.0)
             fl = (0.0, 0.0, 0.0)
-            continue
-        mag = math.sqrt(sum(c * c for c in fl))
-        diff = math.sqrt(sum((a - b) ** 2 for a, b in zip(fo, fl)))
-        worst_contact = max(worst_contact, diff / mag if mag > 0 else diff)
-        for k in range(3):
+        elif key in ours and key in lig:
+            diff = math.sqrt(sum((a - b) ** 2 for a, b in zip(fo, fl)))
+            worst_contact = max(worst_contact, diff / magnitude if magnitude > 0 else diff)
+        for k in range(3):  # every contact of each code, missing ones included
             sums_o[i][k] += fo[k]; sums_o[j][k] -= fo[k]
             sums_l[i][k] += fl[k]; sums_l[j][k] -= fl[k]
-        scale[i] += mag; scale[j] += mag
-    # Per particle: the summed normal contact force, relative to the sum of its contacts' magnitudes (a
-    # net force near zero, a bead in equilibrium, would make a relative error of the net force meaningless).
+        scale[i] += magnitude; scale[j] += magnitude
+    # Per particle: the summed normal contact force, relative to the sum of its contacts' magnitudes (a net
+    # force near zero, a bead in equilibrium, would make a relative error of the net force meaningless).
     worst_particle = max((math.sqrt(sum((a - b) ** 2 for a, b in zip(sums_o[i], sums_l[i]))) / scale[i]
                           for i in range(1, n + 1) if scale[i] > 0), default=0.0)
     ok = (not only_ours and not only_lig and worst_contact <= tolerance and worst_particle <= tolerance
@@ -225,11 +241,12 @@ def main():
     a = ap.parse_args()
     if not os.access(a.sigran_bed, os.X_OK):
         fail(a.sigran_bed + ": not built (cmake --preset release && cmake --build --preset release --target sigran_bed)")
-    if subprocess.run(["which", "liggghts"], capture_output=True).returncode != 0:
+    missing = [p for p in ("liggghts", "mpirun", "/usr/bin/time") if shutil.which(p) is None]
+    if missing:
         if a.check_only:  # the test suite: skipped, not failed, on a machine without LIGGGHTS
-            print("compare_liggghts: skipped: liggghts not found (apt-get install liggghts openmpi-bin)")
+            print("compare_liggghts: skipped: %s not found (apt-get install liggghts openmpi-bin time)" % ", ".join(missing))
             return 77
-        fail("liggghts not found (apt-get install liggghts openmpi-bin)")
+        fail("%s not found (apt-get install liggghts openmpi-bin time)" % ", ".join(missing))
     try:
         sizes = [int(s) for s in a.sizes.split(",") if s]
         threads = [int(t) for t in a.threads.split(",") if t]
@@ -264,9 +281,10 @@ def main():
         all_ok &= fc["ok"]
         out("")
         out("## bed %s: %d beads" % (os.path.basename(bed), fc["particles"]))
-        out("force check (first evaluation; random velocities, sd %g m/s, and spins): %d pair contacts, %d only in SiGran, "
-            "%d only in LIGGGHTS; normal force max relative difference per contact %.2e, per particle %.2e; %d contacts "
-            "where damping beats the elastic force (LIGGGHTS pulls, SiGran clamps at 0: ours/theirs %.1e): %s"
+        out("force check (first evaluation; random velocities, sd %g m/s, and spins; pair contacts, walls not dumpable "
+            "from LIGGGHTS): %d pair contacts, %d only in SiGran, %d only in LIGGGHTS; normal force difference relative "
+            "to |elastic| + |damping|: max per contact %.2e, per particle %.2e; %d contacts where damping beats the "
+            "elastic force (LIGGGHTS pulls, SiGran clamps at 0; ours there: %.1e): %s"
             % (a.check_speed, fc["pair_contacts"], fc["only_sigran"], fc["only_liggghts"], fc["max_rel_contact"],
                fc["max_rel_particle"], fc["attractive"], fc["max_rel_clamped"],
                "PASS" if fc["ok"] else "FAIL (tolerance %g)" % a.tolerance))

@@ -1,9 +1,9 @@
 #!/usr/bin/python3
 """Compares two final states written by `sigran_bed run --state-out` (same bed, steps and threads, two
-builds): the largest position difference in units of the smallest bead radius of the bed, and the
-largest velocity and spin differences relative to the largest speed and spin of the reference.
-Usage: bench/compare_states.py REFERENCE.csv OTHER.csv [--bed BED.csv] [--tolerance 1e-6]
-Exit status 1 when the position difference exceeds the tolerance (relative to the smallest radius)."""
+builds): the largest position difference in units of --radius (default 0.25 mm, the seed's smallest
+bead), and the largest velocity and spin differences relative to the largest speed and spin of the
+reference. Usage: bench/compare_states.py REFERENCE.csv OTHER.csv [--radius M] [--tolerance 1e-6]
+Exit status 1 when the position difference exceeds the tolerance (in units of --radius)."""
 import argparse
 import csv
 import math

@@ -8,10 +8,12 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
 #include "bed_scene.hpp"
+#include "sigran/geometry/wall.hpp"
 #include "sigran/io/binary_io.hpp"
 #include "sigran/io/checkpoint.hpp"
 #include "sigran/measure/packing.hpp"
@@ -97,7 +99,11 @@ int main(int argc, char** argv) {
       sigran::bench::BedSpec spec;
       spec.count = count;
       // Written again: a cache of an older format (no "# box" line) gets its box recorded.
-      sigran::bench::write_bed(sigran::bench::dense_bed_data(spec, out_path), out_path, false);
+      const Bed bed = sigran::bench::dense_bed_data(spec, out_path);
+      if (bed.position.size() != count)
+        throw std::runtime_error(out_path + " already holds a bed of " + std::to_string(bed.position.size()) +
+                                 " beads, not " + std::to_string(count) + ": remove it or name another file");
+      sigran::bench::write_bed(bed, out_path, false);
       return 0;
     }
     if (from_ckpt->parsed()) {
@@ -116,8 +122,14 @@ int main(int argc, char** argv) {
       out.precision(17);
       out << "i,j,fn_x,fn_y,fn_z,f_x,f_y,f_z,overlap\n";
       for (const sigran::ContactRecord& c : f.contacts) {
-        const double overlap = c.j >= 0 ? bed.radius[c.i] + bed.radius[c.j] - norm(c.point_i - c.point_j)
-                                        : bed.radius[c.i] - norm(c.point_i - c.point_j);
+        double overlap = 0.0;
+        if (c.j >= 0) {
+          overlap = bed.radius[c.i] + bed.radius[c.j] - norm(c.point_i - c.point_j);
+        } else {  // the record's point_j lies on the sphere: ask the wall
+          sigran::Vec3 normal;
+          sigran::wall_contact(sim.walls[static_cast<std::size_t>(-1 - c.j)], c.point_i, bed.radius[c.i],
+                               std::numeric_limits<double>::max(), normal, overlap);
+        }
         const sigran::Vec3 total = c.normal_force + c.tangential_force;
         out << c.i + 1 << ',' << (c.j >= 0 ? c.j + 1 : 0) << ',' << c.normal_force.x << ',' << c.normal_force.y << ','
             << c.normal_force.z << ',' << total.x << ',' << total.y << ',' << total.z << ',' << overlap << '\n';
@@ -145,7 +157,7 @@ int main(int argc, char** argv) {
     const double n = static_cast<double>(sim.particles.size());
     std::printf(
         "{\"code\": \"sigran\", \"particles\": %zu, \"threads\": %d, \"steps\": %ld, \"seconds\": %.6g, "
-        "\"particle_steps_per_s\": %.6g, \"contacts_per_particle\": %.6g, \"time_step_s\": %.6g, \"skin_m\": %.6g, "
+        "\"particle_steps_per_s\": %.6g, \"contacts_per_particle\": %.6g, \"time_step_s\": %.17g, \"skin_m\": %.17g, "
         "\"list_entries_per_particle\": %.6g, \"peak_rss_bytes\": %.6g, \"lost\": %zu}\n",
         sim.particles.size(), threads, steps, seconds, n * static_cast<double>(steps) / seconds,
         sigran::coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, false), sim.time_step, sim.skin,

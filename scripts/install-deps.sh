@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(cmake g++ make pkg-config libtomlplusplus-dev libcli11-dev libfmt-dev libgtest-dev
           libbenchmark-dev python3 python3-matplotlib python3-numpy python3-vtk9
           clang-14 libclang-rt-14-dev libomp-14-dev  # the fuzz target: clang, its libFuzzer and OpenMP runtimes
-          liggghts openmpi-bin)  # the peer code of bench/compare_liggghts.py (and its test)
+          liggghts openmpi-bin time)  # the peer code of bench/compare_liggghts.py (and its test)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -35,7 +35,12 @@ echo "run-fuzz: building preset fuzz (target fuzz_config, $jobs jobs)"
 cmake --preset fuzz >/dev/null
 cmake --build --preset fuzz --target fuzz_config -j "$jobs" >/dev/null
 
-corpus=build/fuzz/corpus
+seed=${SIGRAN_FUZZ_SEED:-1}
+runs=${SIGRAN_FUZZ_RUNS:--1}
+[[ "$seed" =~ ^[0-9]{1,9}$ && "$runs" =~ ^-?[0-9]+$ ]] || { echo "run-fuzz: SIGRAN_FUZZ_SEED (0-999999999) and SIGRAN_FUZZ_RUNS must be integers" >&2; exit 2; }
+# A replay (SIGRAN_FUZZ_RUNS set) starts from the seeds alone, as on a clean clone, so that it is the same
+# everywhere; exploring grows build/fuzz/corpus from run to run.
+if [ "$runs" -gt 0 ]; then corpus=build/fuzz/corpus-replay; rm -rf "$corpus"; else corpus=build/fuzz/corpus; fi
 artifacts=build/fuzz/artifacts
 mkdir -p "$corpus" "$artifacts"
 # Besides the examples themselves (read in place, never written to), the same files without their comments:
@@ -55,9 +60,6 @@ with_overrides() {  # SEED OVERRIDE...
 with_overrides direct_shear_quick box.length=0.02 'test.normal_stresses=[100e3]'
 with_overrides two_sphere_impact 'particles.1.velocity=[0.0, 0.0, -0.1]' output.directory=runs/x
 
-seed=${SIGRAN_FUZZ_SEED:-1}
-runs=${SIGRAN_FUZZ_RUNS:--1}
-[[ "$seed" =~ ^[0-9]+$ && "$runs" =~ ^-?[0-9]+$ ]] || { echo "run-fuzz: SIGRAN_FUZZ_SEED and SIGRAN_FUZZ_RUNS must be integers" >&2; exit 2; }
 log=build/fuzz/last-run.log
 echo "run-fuzz: build/fuzz/tests/fuzz/fuzz_config for ${seconds} s at most, seed $seed, runs $runs ($corpus, seeds examples/ and tests/fuzz/regressions/)"
 set +e
@@ -71,9 +73,13 @@ status=$?
 set -e
 execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
 elapsed=$(sed -n 's/^Done [0-9]* runs in \([0-9]*\) second.*/\1/p' "$log")
+drawn=$(sed -n 's/^INFO: Seed: \([0-9]*\).*/\1/p' "$log" | head -n 1)
+if [ "$status" -eq 0 ] && [ "$runs" -gt 0 ] && [ "${execs:-0}" -lt "$runs" ]; then
+  echo "run-fuzz: warning: the time limit came first: ${execs:-0} of the $runs inputs replayed (a slow machine: raise SECONDS)" >&2
+fi
 if [ "$status" -ne 0 ]; then
   tail -n 60 "$log"
-  echo "run-fuzz: FAILED (libFuzzer exit status $status) after ${execs:-?} executions; the input is in $artifacts/, the log in $log" >&2
+  echo "run-fuzz: FAILED (libFuzzer exit status $status, seed ${drawn:-$seed}) after ${execs:-?} executions; the input is in $artifacts/, the log in $log" >&2
   exit "$status"
 fi
-echo "run-fuzz: no finding: ${execs:-?} executions in ${elapsed:-$seconds} s, corpus $(ls "$corpus" | wc -l) inputs (log: $log)"
+echo "run-fuzz: no finding: ${execs:-?} executions in ${elapsed:-$seconds} s, seed ${drawn:-$seed}, corpus $(ls "$corpus" | wc -l) inputs (log: $log)"

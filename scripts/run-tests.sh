@@ -2,7 +2,8 @@
 # The test command of the README: installs missing Debian packages (as root), builds with warnings as
 # errors (CMake preset "ci") and runs the whole suite with CTest, two tests at a time; then the unit tests
 # under the sanitizers (scripts/run-sanitizers.sh) and fuzzing of the configuration readers
-# (scripts/run-fuzz.sh): 150 000 inputs from seed 1, the same wherever it runs (2 minutes at most).
+# (scripts/run-fuzz.sh): 150 000 inputs from seed 1, the same wherever it runs (about a minute here,
+# 5 minutes at most).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
@@ -14,5 +15,5 @@ ctest --preset ci -j "$jobs"
 # fuzzing the configuration readers (preset fuzz, clang; skipped where libFuzzer is missing).
 echo "run-tests: scripts/run-sanitizers.sh"
 scripts/run-sanitizers.sh
-echo "run-tests: scripts/run-fuzz.sh 120 (seed 1, 150000 inputs)"
-SIGRAN_FUZZ_SEED=1 SIGRAN_FUZZ_RUNS=150000 scripts/run-fuzz.sh 120
+echo "run-tests: scripts/run-fuzz.sh 300 (seed 1, 150000 inputs)"
+SIGRAN_FUZZ_SEED=1 SIGRAN_FUZZ_RUNS=150000 scripts/run-fuzz.sh 300

@@ -183,9 +183,12 @@ void fuzz_scenario(std::string_view text, const std::vector<std::string>& overri
   } catch (const std::exception& e) {
     finding("format_scenario wrote text that does not parse", std::string(e.what()) + "\n--- written:\n" + formatted);
   }
-  // ...and it must read back to the same table: written again, the same text (NaN-safe, unlike ==).
+  // ...and it must read back to the same table (== is false for NaN: then written again, the same text).
+  const bool has_nan = formatted.find("nan") != std::string::npos;
+  if (!has_nan && !(reread == root))
+    finding("format_scenario's text reads back to another table", "--- written:\n" + formatted);
   if (const std::string again = sigran::format_scenario(reread); again != formatted)
-    finding("format_scenario's text reads back to another table", "--- written:\n" + formatted + "\n--- again:\n" + again);
+    finding("format_scenario's text reads back to another text", "--- written:\n" + formatted + "\n--- again:\n" + again);
   // Built from the input as given when that is cheap; else from the capped table, written out (its
   // overrides already applied), so that the build is fuzzed for every input the text stages accept.
   const bool capped = cheapen(root);

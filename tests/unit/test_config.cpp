@@ -349,7 +349,7 @@ TEST(Scenario, ResolvedScenarioRoundTrips) {
 // hold, keys that need quoting and sub-tables of any depth must come back unchanged.
 TEST(Scenario, WrittenStringsAndKeysReadBackUnchanged) {
   const std::vector<std::string> strings = {
-      "a\nb'''c", "a\\b\n''''''", "x\"y\nz", "'''", "\"\"\"", "tab\there", "\x01\x1f\x7f", "gl\xc3\xa1ss \xc3\xbf", ""};
+      "a\nb'''c", "a\\b\n''''''", "x\"y\nz", "'''", "\"\"\"", "tab\there", "\x01\x1f\x7f", "gl\xc3\xa1ss \xc3\xbf", "", "a\rb\r\n", std::string("nul\0inside", 11)};
   toml::table root;
   toml::table section;
   for (std::size_t k = 0; k < strings.size(); ++k) section.insert("s" + std::to_string(k), strings[k]);

@@ -610,8 +610,12 @@ void apply_overrides(toml::table& root, const std::vector<std::string>& override
       const bool bare = !value.empty() && std::string_view("[{\"'+-.0123456789").find(value[0]) == std::string_view::npos;
       if (!bare) throw error("key '" + path + "': '" + value + "' is not a TOML value");
       std::ostringstream quoted;
-      quoted << toml::value<std::string>(value);
-      parsed = toml::parse("value = " + quoted.str(), std::string(where));
+      write_string(quoted, value);  // not toml++'s writer: see write_string
+      try {
+        parsed = toml::parse("value = " + quoted.str(), std::string(where));
+      } catch (const toml::parse_error& e) {  // e.g. bytes that are not UTF-8
+        throw error("key '" + path + "': '" + value + "' is not a TOML value (" + std::string(e.description()) + ")");
+      }
     }
     // Moving (not copying) keeps the node's source, so later errors point at this override.
     parsed.get("value")->visit([&](auto& v) { dest->insert_or_assign(key, std::move(v)); });

@@ -60,8 +60,9 @@ struct OverrideSection {
 void apply_overrides(toml::table& root, const std::vector<std::string>& overrides,
                      std::span<const OverrideSection> schema);
 
-// A table as TOML that always reads back to the same table: sections and keys in schema order (others
-// after them), floats in shortest round-trip form, strings and keys quoted and escaped as needed.
+// A table as TOML that reads back to the same table: sections and keys in schema order (others after
+// them), floats in shortest round-trip form, strings and keys quoted and escaped as needed, sub-tables
+// as dotted keys. Arrays (of tables too) are written inline: toml++ reads back at most 256 levels of them.
 std::string format_toml(const toml::table& root, std::span<const OverrideSection> schema);
 // format_toml with the scenario schema.
 std::string format_scenario(const toml::table& root);

@@ -460,9 +460,12 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
     const double mean = sum / static_cast<double>(window);
     out.consolidation.stress = mean;
     out.consolidation.deviation = mean / normal_stress - 1.0;
-    // Progress as the platen's share of the target stress (capped below 1 while it settles): the time
-    // budget max_time says nothing about how far a long full-scale consolidation has come.
-    report(progress, "consolidation", std::clamp(mean / normal_stress, 0.0, 0.99), sim);
+    // Progress: nine tenths for the platen's share of the target stress, the last tenth for the three
+    // windows that must hold it (the time budget max_time says nothing about how far a long full-scale
+    // consolidation has come).
+    const double windows_held = (st.restored ? 1.0 : 0.0) + st.good_windows;
+    report(progress, "consolidation",
+           std::min(0.99, 0.9 * std::clamp(mean / normal_stress, 0.0, 1.0) + 0.1 * windows_held / 3.0), sim);
     if (std::fabs(out.consolidation.deviation) < s.stress_tolerance) {
       if (!st.restored) {
         set_contacts(sim, s, s.sliding_friction);
