@@ -277,7 +277,13 @@ def main():
         if not os.path.exists(bed):
             print("compare_liggghts: preparing a bed of %d beads (%s); minutes" % (size, bed), file=sys.stderr, flush=True)
             sh([a.sigran_bed, "prepare", "--count", str(size), "--out", bed])
-        fc = force_check(a.sigran_bed, bed, work, a.tolerance, a.check_speed)
+        try:
+            fc = force_check(a.sigran_bed, bed, work, a.tolerance, a.check_speed)
+        except RuntimeError as e:  # LIGGGHTS or mpirun would not start: the machine, not the physics
+            if a.check_only:
+                print("compare_liggghts: skipped: LIGGGHTS did not run here: %s" % str(e).strip()[-500:])
+                return 77
+            raise
         all_ok &= fc["ok"]
         out("")
         out("## bed %s: %d beads" % (os.path.basename(bed), fc["particles"]))
