@@ -79,6 +79,16 @@ add_test(NAME cli.shear_smoke_max_steps
                  -DCHECK_FILE=test_100kPa/result.json -DMIN_LINES=5 "-DSTDOUT_REGEX=stopped after 50 shearing steps"
                  ${SIGRAN_CLI_SCRIPT})
 set_tests_properties(cli.shear_smoke_max_steps PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
+# The same with the consolidation cut short (consolidation.max_steps): the run says so, and the platen's
+# history of the one window is in consolidation.csv.
+add_test(NAME cli.shear_smoke_consolidation_cut_short
+         COMMAND ${SIGRAN_CLI_CHECK}
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.max_steps=50;--set;consolidation.max_steps=2000;--set;test.normal_stresses=[100e3]"
+                 -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_smoke_cut_short
+                 -DCHECK_FILE=test_100kPa/consolidation.csv -DMIN_LINES=2
+                 "-DSTDOUT_REGEX=consolidation cut short \\(consolidation.max_steps\\)"
+                 ${SIGRAN_CLI_SCRIPT})
+set_tests_properties(cli.shear_smoke_consolidation_cut_short PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")
 
 # --- Micro-scale VTK output (micro/) ---------------------------------------------------------------------
 # A hand-built frame written as .vtp/.pvd (write_vtk_sample) and read back by VTK's own XML reader

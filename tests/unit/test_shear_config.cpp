@@ -275,6 +275,13 @@ const std::string kSizes = kHead + "[sample]\nsizes = ";  // sizes on line 4
 INSTANTIATE_TEST_SUITE_P(
     ShearConfig, ShearConfigBadInput,
     ::testing::Values(
+        BadShearInput{"UpdateStepsWithTheProportionalServo",
+                      kHead + "[consolidation]\nservo = \"proportional\"\nupdate_steps = 100\n", {},
+                      "bad.toml:5: key 'consolidation.update_steps': ", "applies to servo = \"paper\" only"},
+        BadShearInput{"UpdateStepsZero", kHead + "[consolidation]\nservo = \"paper\"\nupdate_steps = 0\n", {},
+                      "bad.toml:5: key 'consolidation.update_steps': ", "from 1 (eq. 7 every step)"},
+        BadShearInput{"ConsolidationLimitWithoutShearLimit", kHead + "[consolidation]\nmax_steps = 4000\n", {},
+                      "bad.toml:4: key 'consolidation.max_steps': ", "needs shear.max_steps too"},
         BadShearInput{"WrongKind", "[test]\nkind = \"triaxial\"\n", {}, "bad.toml:2: key 'test.kind': ",
                       "must be \"direct_shear\""},
         BadShearInput{"MissingKind", "[test]\nthreads = 1\n", {}, "bad.toml:1: key 'test.kind': ",
@@ -363,6 +370,19 @@ INSTANTIATE_TEST_SUITE_P(
         BadShearInput{"OverrideMakesAPair", kHead + "[sample]\nheight = 0.02\n", {"sample.count=500"},
                       "--set sample.count=500: key 'sample.count': ", "give count or height, not both"}),
     [](const ::testing::TestParamInfo<BadShearInput>& p) { return p.param.name; });
+
+TEST(ShearConfig, PaperServoUpdatesAndSmokeConsolidationLimit) {
+  const ShearSeriesConfig c = parse_shear_config(
+      kHead + "[consolidation]\nservo = \"paper\"\nupdate_steps = 250\nmax_steps = 6000\n[shear]\nmax_steps = 300\n",
+      "ok.toml");
+  EXPECT_EQ(c.spec.servo, ServoKind::Paper);
+  EXPECT_EQ(c.spec.servo_update_steps, 250);
+  EXPECT_EQ(c.spec.max_consolidation_steps, 6000u);
+  EXPECT_EQ(c.spec.max_shear_steps, 300u);
+  const ShearSeriesConfig d = parse_shear_config(kHead, "ok.toml");
+  EXPECT_EQ(d.spec.servo_update_steps, 1);  // eq. 7 every step, as the paper writes it
+  EXPECT_EQ(d.spec.max_consolidation_steps, 0u);
+}
 
 TEST(ShearConfig, MissingFileIsAConfigError) {
   EXPECT_THROW(load_shear_config("/nonexistent/series.toml"), ConfigError);

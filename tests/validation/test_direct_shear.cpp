@@ -4,6 +4,7 @@
 // shearing stage close.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -66,4 +67,33 @@ TEST(DirectShear, SmallSampleHoldsStressAndLosesNoParticle) {
   EXPECT_LT(std::fabs(last.energy.closure_error()), 0.01 * last.energy.input());
   EXPECT_GT(peak, 0.3);  // a frictional granular sample resists: 0.3-1 for beads at mu = 0.2
   EXPECT_LT(peak, 1.2);
+}
+
+// A smoke test's consolidation limit (consolidation.max_steps): shearing starts after that many steps,
+// at the shearing friction, and the report says the stress did not hold; every averaging window of the
+// consolidation is in its history (consolidation.csv).
+TEST(DirectShear, ConsolidationCutShortIsReportedAsNotHeld) {
+  DirectShearSpec spec = small_box();
+  spec.length = 0.016;
+  spec.sample_height = 0.010;
+  spec.lower_height = 0.005;
+  spec.max_consolidation_steps = 4000;  // two windows of 2000 steps: the platen is still on its way
+  spec.max_shear_steps = 50;
+  SampleReport sample;
+  const Simulation sim = prepare_sample(spec, sample);
+  const ShearReport r = run_direct_shear(sim, spec, 100e3);
+  EXPECT_FALSE(r.consolidation.reached);
+  EXPECT_TRUE(r.consolidation.cut_short);
+  EXPECT_EQ(r.consolidation.steps, 4000u);
+  ASSERT_EQ(r.consolidation_windows.size(), 2u);
+  EXPECT_EQ(r.consolidation_windows[1].step - r.consolidation_windows[0].step, 2000u);
+  EXPECT_LE(r.consolidation_windows[0].min_stress, r.consolidation_windows[0].mean_stress);
+  EXPECT_LE(r.consolidation_windows[0].mean_stress, r.consolidation_windows[0].max_stress);
+  EXPECT_GT(r.consolidation_windows[1].time, r.consolidation_windows[0].time);
+  EXPECT_TRUE(r.truncated);
+  EXPECT_EQ(r.shear_steps, 50u);
+  // One header and one row per window.
+  const std::string csv = consolidation_csv(r.consolidation_windows, 100e3);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
+  EXPECT_EQ(csv.rfind("step,time_s,mean_stress_Pa,", 0), 0u);
 }

@@ -31,15 +31,20 @@ Vec3 ForceServo::velocity(const Wall& wall, double /*time*/, double dt) {
 }
 
 Vec3 PaperServo::velocity(const Wall& wall, double /*time*/, double dt) {
-  const double stress = -dot(wall.force_from_particles, wall.n) / area_;
-  const double advance = 1e-3 * d_min_ * (target_stress_ - stress) / target_stress_;  // m per step
-  double speed = advance / dt;
-  if (max_speed_ > 0.0) speed = std::clamp(speed, -max_speed_, max_speed_);
-  return speed * wall.n;
+  stress_sum_ += -dot(wall.force_from_particles, wall.n) / area_;
+  if (++steps_in_update_ >= update_steps_) {
+    const double stress = stress_sum_ / steps_in_update_;
+    const double advance = 1e-3 * d_min_ * (target_stress_ - stress) / target_stress_;  // m per update
+    speed_ = advance / (update_steps_ * dt);
+    if (max_speed_ > 0.0) speed_ = std::clamp(speed_, -max_speed_, max_speed_);
+    steps_in_update_ = 0;
+    stress_sum_ = 0.0;
+  }
+  return speed_ * wall.n;
 }
 
 namespace {
-enum ControllerTag : std::uint8_t { kForceServo = 1, kPaperServo = 2 };
+enum ControllerTag : std::uint8_t { kForceServo = 1, kPaperServo = 2, kPaperServoUpdates = 3 };
 }
 
 void WallController::save(BinaryWriter&) const {
@@ -53,8 +58,10 @@ void ForceServo::save(BinaryWriter& out) const {
 }
 
 void PaperServo::save(BinaryWriter& out) const {
-  out.put<std::uint8_t>(kPaperServo);
-  for (double x : {target_stress_, area_, d_min_, max_speed_}) out.put(x);
+  out.put<std::uint8_t>(kPaperServoUpdates);
+  for (double x : {target_stress_, area_, d_min_, max_speed_, stress_sum_, speed_}) out.put(x);
+  out.put<std::int32_t>(update_steps_);
+  out.put<std::int32_t>(steps_in_update_);
 }
 
 std::shared_ptr<WallController> load_controller(BinaryReader& in) {
@@ -67,10 +74,18 @@ std::shared_ptr<WallController> load_controller(BinaryReader& in) {
     c->started_ = in.get<std::uint8_t>() != 0;
     return c;
   }
-  if (tag == kPaperServo) {
+  if (tag == kPaperServo || tag == kPaperServoUpdates) {  // 2: written before update_steps existed
     const double target = in.get<double>(), area = in.get<double>(), d_min = in.get<double>();
     const double max_speed = in.get<double>();
-    return std::make_shared<PaperServo>(target, area, d_min, max_speed);
+    if (tag == kPaperServo) return std::make_shared<PaperServo>(target, area, d_min, max_speed);
+    auto c = std::make_shared<PaperServo>(target, area, d_min, max_speed);
+    in.get(c->stress_sum_);
+    in.get(c->speed_);
+    c->update_steps_ = in.get<std::int32_t>();
+    c->steps_in_update_ = in.get<std::int32_t>();
+    if (c->update_steps_ < 1 || c->steps_in_update_ < 0 || c->steps_in_update_ >= c->update_steps_)
+      in.fail("inconsistent eq. 7 servo state");
+    return c;
   }
   in.fail("unknown wall controller kind " + std::to_string(tag));
 }

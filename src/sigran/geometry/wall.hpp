@@ -58,20 +58,36 @@ class ForceServo final : public WallController {
   friend std::shared_ptr<WallController> load_controller(BinaryReader& in);
 };
 
-// The seed paper's servo (its eq. 7): per step the wall advances by 1e-3 d_min (S_r - S_t) / S_r along
+// The seed paper's servo (its eq. 7): per update the wall advances by 1e-3 d_min (S_r - S_t) / S_r along
 // its normal, S_r the required and S_t the measured stress (load / area). Unloaded, that is a speed of
 // 1e-3 d_min / dt (tens of m/s at real glass stiffness), which would hit the sample like a hammer: the
-// speed is capped at `max_speed` (m/s; 0: uncapped), which leaves eq. 7 untouched near its target.
+// speed is capped at `max_speed` (m/s; 0: uncapped). With `update_steps` = 1 the update is every time
+// step, as the paper writes it. At real stiffness and a small time step that loop chatters: the stress
+// answers a step's move only after the top grains' contact period (tens of steps), so the platen runs
+// at its cap into and out of the bed, the instantaneous stress swinging between 0 and twice the target.
+// With update_steps = N, S_t is the mean stress of the last N steps and the update's advance is spread
+// evenly over the next N (eq. 7 per servo step of N time steps, as in a code whose time step is N times
+// ours): the grains answer within the update, and the loop is stable while the quasi-static gain
+// 1e-3 d_min / S_r x dS/dz stays below 2.
 class PaperServo final : public WallController {
  public:
-  PaperServo(double target_stress, double area, double d_min, double max_speed = 0.0)
-      : target_stress_(target_stress), area_(area), d_min_(d_min), max_speed_(max_speed) {}
+  PaperServo(double target_stress, double area, double d_min, double max_speed = 0.0, int update_steps = 1)
+      : target_stress_(target_stress),
+        area_(area),
+        d_min_(d_min),
+        max_speed_(max_speed),
+        update_steps_(std::max(1, update_steps)) {}
   Vec3 velocity(const Wall& wall, double time, double dt) override;
   void save(BinaryWriter& out) const override;
   double target_stress() const { return target_stress_; }
 
  private:
   double target_stress_, area_, d_min_, max_speed_;
+  int update_steps_;
+  int steps_in_update_ = 0;   // steps measured since the last update
+  double stress_sum_ = 0.0;   // Pa, over those steps
+  double speed_ = 0.0;        // m/s along n, from the last update
+  friend std::shared_ptr<WallController> load_controller(BinaryReader& in);
 };
 
 enum class WallMotion { Fixed, Velocity, Controlled };

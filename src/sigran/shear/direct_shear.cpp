@@ -5,10 +5,13 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+
+#include <fmt/format.h>
 
 #include "sigran/core/generate.hpp"
 #include "sigran/io/binary_io.hpp"
@@ -99,8 +102,9 @@ double solids_volume(const Particles& p) {
 
 constexpr std::uint64_t kPrepareTag = 0x53494752414e5350ull;  // "SIGRANSP": a preparation checkpoint
 
-void report(const StageProgress& progress, const std::string& stage, double fraction, const Simulation& sim) {
-  if (progress) progress(stage, fraction, sim);
+void report(const StageProgress& progress, const std::string& stage, double fraction, const Simulation& sim,
+            const std::string& detail = {}) {
+  if (progress) progress(stage, fraction, detail, sim);
 }
 
 }  // namespace
@@ -359,6 +363,7 @@ std::string save_test(const Simulation& sim, const TestState& st) {
   for (double x : {o.normal_stress, o.velocity, o.inertial_number, o.mean_stress_error, o.max_stress_error, o.d50})
     w.put(x);
   w.put(o.consolidation);
+  w.put(o.consolidation_windows);
   w.put(o.rows);
   w.put<std::uint64_t>(o.lost);
   w.put<std::uint8_t>(o.truncated ? 1 : 0);
@@ -391,6 +396,7 @@ void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
                     &o.d50})
     in.get(*x);
   in.get(o.consolidation);
+  in.get(o.consolidation_windows);
   in.get(o.rows);
   o.lost = in.get<std::uint64_t>();
   o.truncated = in.get<std::uint8_t>() != 0;
@@ -451,21 +457,28 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   const double max_time = 0.5;  // s of simulated time
   while (st.stage == 0) {
     ck.poll(sim, st, guard_limits);
-    double sum = 0.0;
+    double sum = 0.0, lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
     for (std::uint64_t k = 0; k < window; ++k) {
       sim.step();
-      sum += platen_stress();
+      const double stress = platen_stress();
+      sum += stress;
+      lowest = std::min(lowest, stress);
+      highest = std::max(highest, stress);
       if (k % guard_limits.interval == 0) enforce_guards(sim, guard_limits);
     }
     const double mean = sum / static_cast<double>(window);
     out.consolidation.stress = mean;
     out.consolidation.deviation = mean / normal_stress - 1.0;
+    out.consolidation_windows.push_back({sim.step_count(), sim.time() - st.t_start, mean, lowest, highest,
+                                         sim.walls[platen_index].center.z, st.restored ? 1u : 0u});
     // Progress: nine tenths for the platen's share of the target stress, the last tenth for the three
     // windows that must hold it (the time budget max_time says nothing about how far a long full-scale
     // consolidation has come).
     const double windows_held = (st.restored ? 1.0 : 0.0) + st.good_windows;
     report(progress, "consolidation",
-           std::min(0.99, 0.9 * std::clamp(mean / normal_stress, 0.0, 1.0) + 0.1 * windows_held / 3.0), sim);
+           std::min(0.99, 0.9 * std::clamp(mean / normal_stress, 0.0, 1.0) + 0.1 * windows_held / 3.0), sim,
+           fmt::format("platen {:.4g} kPa of {:.4g} kPa ({:.4g} to {:.4g}), {:.0f} of 3 windows held", mean / 1e3,
+                       normal_stress / 1e3, lowest / 1e3, highest / 1e3, windows_held));
     if (std::fabs(out.consolidation.deviation) < s.stress_tolerance) {
       if (!st.restored) {
         set_contacts(sim, s, s.sliding_friction);
@@ -477,14 +490,25 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
     } else {
       st.good_windows = 0;
     }
+    const bool cut_short = s.max_consolidation_steps > 0 &&
+                           out.consolidation_windows.size() * window >= s.max_consolidation_steps;
+    if (st.stage == 0 && cut_short) {
+      // A smoke test's limit (consolidation.max_steps): shear now, at the shearing friction, and say so.
+      if (!st.restored) set_contacts(sim, s, s.sliding_friction);
+      st.restored = true;
+      st.stage = 1;
+      out.consolidation.cut_short = true;
+    }
     if (st.stage == 0 && sim.time() - st.t_start > max_time) {
-      throw std::runtime_error("consolidation did not hold " + std::to_string(normal_stress / 1e3) +
-                               " kPa within " + std::to_string(s.stress_tolerance * 100) + " % in " +
-                               std::to_string(max_time) + " s (mean " + std::to_string(mean / 1e3) +
-                               " kPa): check the servo settings");
+      throw ConsolidationFailed(
+          fmt::format("consolidation did not hold {:g} kPa within {:g} % in {:g} s (mean {:.4g} kPa over the last "
+                      "window; the platen's history is in consolidation.csv): check the servo settings",
+                      normal_stress / 1e3, s.stress_tolerance * 100, max_time, mean / 1e3),
+          out.consolidation_windows);
     }
     if (st.stage == 1) {
-      out.consolidation.reached = true;
+      out.consolidation.reached = !out.consolidation.cut_short;
+      out.consolidation.steps = out.consolidation_windows.size() * window;
       out.consolidation.time = sim.time() - st.t_start;
       out.consolidation.platen_height = sim.walls[platen_index].center.z;
       // Shearing starts: the lower half moves, the books and the frames count from here.
@@ -609,7 +633,8 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
   const double sample_height = std::max(top, s.lower_height);
   const double platen_cap = s.platen_max_speed > 0.0 ? s.platen_max_speed : out.velocity;
   if (s.servo == ServoKind::Paper) {
-    platen.controller = std::make_shared<PaperServo>(normal_stress, area, pl.d_min, platen_cap);
+    platen.controller =
+        std::make_shared<PaperServo>(normal_stress, area, pl.d_min, platen_cap, s.servo_update_steps);
   } else {
     // Bed stiffness estimate for Hertzian packings, K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at
     // 200 kPa: about 200 MPa); the gain gives a response time of servo_response_steps steps; the
@@ -658,6 +683,16 @@ std::string shear_rows_csv(const std::vector<ShearRow>& rows) {
        << e.books.gravity_work << ',' << e.books.sliding << ',' << e.books.rolling << ',' << e.books.damping << ','
        << e.closure_error() << '\n';
   }
+  return os.str();
+}
+
+std::string consolidation_csv(const std::vector<ConsolidationWindow>& windows, double target_stress) {
+  std::ostringstream os;
+  os.precision(10);
+  os << "step,time_s,mean_stress_Pa,min_stress_Pa,max_stress_Pa,deviation,platen_z_m,shearing_friction\n";
+  for (const ConsolidationWindow& w : windows)
+    os << w.step << ',' << w.time << ',' << w.mean_stress << ',' << w.min_stress << ',' << w.max_stress << ','
+       << w.mean_stress / target_stress - 1.0 << ',' << w.platen_z << ',' << (w.shearing_friction ? 1 : 0) << '\n';
   return os.str();
 }
 

@@ -53,6 +53,10 @@ struct DirectShearSpec {
   ServoKind servo = ServoKind::Proportional;
   double servo_response_steps = 1600;  // proportional servo: response time in time steps
   double servo_filter_steps = 400;     // proportional servo: smoothing of the measured load, steps
+  int servo_update_steps = 1;          // paper servo: time steps per eq. 7 update (1: every step, literal)
+  // Smoke tests only (with max_shear_steps): shearing starts after this many consolidation steps even if
+  // the stress has not held (0: no limit; the report says whether it held).
+  std::uint64_t max_consolidation_steps = 0;
   double stress_tolerance = 0.01;     // consolidation holds when the mean stress is within this
   // Speed cap of the platen servo (m/s; 0: the shear velocity of the test). The unloaded eq. 7 servo
   // moves 1e-3 d_min per step (40 m/s at real glass stiffness); a cap near the shear velocity makes the
@@ -113,8 +117,10 @@ struct SampleReport {
   bool relaxed = true;          // the bed met it again after the stiffness ramp (within max_settle_steps)
 };
 
-// Progress reports: a stage name and the fraction of it done.
-using StageProgress = std::function<void(const std::string& stage, double fraction, const Simulation&)>;
+// Progress reports: a stage name, the fraction of it done and a short state of it for the line ("platen
+// 198.2 kPa of 200 kPa"; may be empty).
+using StageProgress =
+    std::function<void(const std::string& stage, double fraction, const std::string& detail, const Simulation&)>;
 
 struct TestCheckpoint;
 
@@ -143,13 +149,25 @@ struct ConsolidationReport {
   double deviation = 0.0;   // relative, of that mean from the target
   double platen_height = 0.0;  // m
   double time = 0.0;        // s spent
-  bool reached = false;
+  std::uint64_t steps = 0;  // time steps spent
+  bool reached = false;     // the stress held (false where consolidation.max_steps cut it short)
+  bool cut_short = false;   // shearing started at consolidation.max_steps (a smoke test)
+};
+
+// One averaging window of the consolidation (consolidation.csv): how the platen came to its target.
+struct ConsolidationWindow {
+  std::uint64_t step = 0;  // of the simulation, at the window's end
+  double time = 0.0;       // s since the consolidation started
+  double mean_stress = 0.0, min_stress = 0.0, max_stress = 0.0;  // Pa, on the platen over the window
+  double platen_z = 0.0;   // m, the platen's centre at the window's end
+  std::uint64_t shearing_friction = 0;  // 1: the shearing friction was in place (no padding in a checkpoint)
 };
 
 struct ShearReport {
   double normal_stress = 0.0;  // Pa, target
   double velocity = 0.0, inertial_number = 0.0;
   ConsolidationReport consolidation;
+  std::vector<ConsolidationWindow> consolidation_windows;
   std::vector<ShearRow> rows;
   double mean_stress_error = 0.0;  // relative, during shearing
   double max_stress_error = 0.0;   // relative, instantaneous, during shearing (after the first 2 % of d)
@@ -172,6 +190,12 @@ struct TestCheckpoint {
 struct Interrupted : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+// The consolidation did not hold its target in its time budget; `windows` is the platen's history.
+struct ConsolidationFailed : std::runtime_error {
+  ConsolidationFailed(const std::string& what, std::vector<ConsolidationWindow> w)
+      : std::runtime_error(what), windows(std::move(w)) {}
+  std::vector<ConsolidationWindow> windows;
+};
 
 // Installs the platen above the bed, consolidates to `normal_stress`, restores the shearing friction,
 // shears. `sim` is the prepared sample (a copy per test). Throws std::runtime_error when a particle
@@ -185,5 +209,6 @@ ShearReport resume_direct_shear(const std::filesystem::path& file, const DirectS
 
 // The series as CSV (header + one row per record), columns named with units.
 std::string shear_rows_csv(const std::vector<ShearRow>& rows);
+std::string consolidation_csv(const std::vector<ConsolidationWindow>& windows, double target_stress);
 
 }  // namespace sigran

@@ -38,32 +38,35 @@ std::string kpa_label(double stress) {
   return buf;
 }
 
-// One progress line per stage on stderr: redrawn in place on a terminal, every 10 % otherwise.
+// One progress line per stage on stderr: redrawn in place on a terminal; otherwise (a log file) at every
+// tenth of the stage and at least every five minutes, so that a long stage still shows it is alive.
 class StageLine {
  public:
   explicit StageLine(bool quiet) : quiet_(quiet), terminal_(isatty(fileno(stderr)) != 0) {}
   void set_prefix(std::string prefix) { prefix_ = std::move(prefix); }
-  void operator()(const std::string& stage, double fraction, const Simulation& sim) {
+  void operator()(const std::string& stage, double fraction, const std::string& detail, const Simulation& sim) {
     if (quiet_) return;
     const auto now = Clock::now();
     if (stage != stage_) {
       if (!stage_.empty() && terminal_) std::fputc('\n', stderr);
       stage_ = stage;
-      stage_start_ = now;
+      stage_start_ = last_ = now;
       steps_at_start_ = sim.step_count();
       next_tenth_ = 1;
     }
     const double elapsed = std::chrono::duration<double>(now - stage_start_).count();
-    if (terminal_ && std::chrono::duration<double>(now - last_).count() < 0.5 && fraction < 1.0) return;
-    if (!terminal_ && fraction < 0.1 * next_tenth_ && fraction < 1.0) return;
+    const double since_last = std::chrono::duration<double>(now - last_).count();
+    if (terminal_ && since_last < 0.5 && fraction < 1.0) return;
+    if (!terminal_ && fraction < 0.1 * next_tenth_ && fraction < 1.0 && since_last < kLogInterval_s) return;
     while (0.1 * next_tenth_ <= fraction) ++next_tenth_;
     last_ = now;
     const double rate = elapsed > 0 ? static_cast<double>(sim.step_count() - steps_at_start_) *
                                           static_cast<double>(sim.particles.size()) / elapsed
                                     : 0.0;
     const std::string left = fraction > 0.01 ? format_duration(elapsed * (1.0 - fraction) / fraction) : "?";
-    std::fprintf(stderr, "%s%s %s %5.1f%%  %.3g particle-steps/s  left %s   ", terminal_ ? "\r" : "",
-                 prefix_.c_str(), stage.c_str(), 100.0 * fraction, rate, left.c_str());
+    std::fprintf(stderr, "%s%s %s %5.1f%%  %.3g particle-steps/s  left %s%s%s   ", terminal_ ? "\r" : "",
+                 prefix_.c_str(), stage.c_str(), 100.0 * fraction, rate, left.c_str(), detail.empty() ? "" : "  ",
+                 detail.c_str());
     if (!terminal_) std::fputc('\n', stderr);
     std::fflush(stderr);
   }
@@ -73,6 +76,7 @@ class StageLine {
   }
 
  private:
+  static constexpr double kLogInterval_s = 300.0;
   bool quiet_, terminal_;
   std::string prefix_, stage_;
   Clock::time_point stage_start_{}, last_{};
@@ -272,15 +276,24 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
     ck.interval_seconds = req.checkpoint_interval_s;
     ck.stop_requested = req.stop_requested;
     ShearReport r;
-    if (req.resume && fs::exists(test_file)) {
-      log << label << ": resuming from " << test_file.string() << '\n';
-      r = resume_direct_shear(test_file, spec, std::ref(line), &ck);
-    } else {
-      r = run_direct_shear(sample, spec, stress, std::ref(line), &ck);
+    const fs::path dir = req.directory / ("test_" + label);
+    try {
+      if (req.resume && fs::exists(test_file)) {
+        log << label << ": resuming from " << test_file.string() << '\n';
+        r = resume_direct_shear(test_file, spec, std::ref(line), &ck);
+      } else {
+        r = run_direct_shear(sample, spec, stress, std::ref(line), &ck);
+      }
+    } catch (const ConsolidationFailed& e) {
+      // The platen's history is what tells why: keep it beside the error.
+      line.end();
+      fs::create_directories(dir);
+      write_file(dir / "consolidation.csv", consolidation_csv(e.windows, stress));
+      throw;
     }
     line.end();
-    const fs::path dir = req.directory / ("test_" + label);
     fs::create_directories(dir);
+    write_file(dir / "consolidation.csv", consolidation_csv(r.consolidation_windows, stress));
     write_file(dir / "shear.csv", shear_rows_csv(r.rows));  // first: the curves survive a failed reduction
     const double rate = r.shear_wall_seconds > 0.0 ? static_cast<double>(r.shear_steps) *
                                                          static_cast<double>(out.sample.count) / r.shear_wall_seconds
@@ -295,12 +308,15 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
       js << "{\n  \"normal_stress_pa\": " << stress << ",\n  \"truncated\": true,\n  \"shear_steps\": " << r.shear_steps
          << ",\n  \"shear_displacement_m\": " << r.rows.back().shear_displacement
          << ",\n  \"shear_particle_steps_per_s\": " << rate << ",\n  \"consolidation_stress_pa\": "
-         << r.consolidation.stress << ",\n  \"consolidation_time_s\": " << r.consolidation.time
+         << r.consolidation.stress << ",\n  \"consolidation_held\": " << (r.consolidation.reached ? "true" : "false")
+         << ",\n  \"consolidation_steps\": " << r.consolidation.steps
+         << ",\n  \"consolidation_time_s\": " << r.consolidation.time
          << ",\n  \"lost_particles\": " << r.lost << "\n}\n";
       write_file(dir / "result.json", js.str());
       log << label << ": stopped after " << r.shear_steps << " shearing steps (shear.max_steps), "
-          << r.rows.back().shear_displacement * 1e3 << " mm; consolidated at " << r.consolidation.stress / 1e3
-          << " kPa; shearing at " << rate << " particle-steps/s; no angles from so short a test" << std::endl;
+          << r.rows.back().shear_displacement * 1e3 << " mm; "
+          << (r.consolidation.reached ? "consolidated at " : "consolidation cut short (consolidation.max_steps) at ")
+          << r.consolidation.stress / 1e3 << " kPa; shearing at " << rate << " particle-steps/s; no angles from so short a test" << std::endl;
       r.frames.clear();
       r.frames.shrink_to_fit();
       out.tests.push_back(std::move(r));

@@ -36,7 +36,7 @@ constexpr std::string_view kSampleKeys[] = {"sizes",
                                             "max_layer_time"};
 constexpr std::string_view kSizesKeys[] = {"diameters", "passing", "basis"};
 constexpr std::string_view kConsolidationKeys[] = {"servo", "response_steps", "filter_steps", "tolerance",
-                                                   "max_speed"};
+                                                   "max_speed", "update_steps", "max_steps"};
 constexpr std::string_view kShearKeys[] = {"displacement",       "inertial_number",
                                            "velocity",           "record_interval",
                                            "time_step_fraction", "deposition_time_step_fraction",
@@ -214,6 +214,15 @@ void read_consolidation(const TableReader& t, DirectShearSpec& s) {
   positive(t, "response_steps", s.servo_response_steps, "time steps");
   s.servo_filter_steps = t.get<double>("filter_steps", s.servo_filter_steps);
   t.require("filter_steps", s.servo_filter_steps >= 1.0, "must be at least 1 (time steps; 1 = no smoothing)");
+  const auto update_steps = t.get<std::int64_t>("update_steps", s.servo_update_steps);
+  t.require("update_steps", update_steps >= 1 && update_steps <= 1000000,
+            "must be a whole number of time steps from 1 (eq. 7 every step) to 1e6");
+  t.require("update_steps", update_steps == 1 || s.servo == ServoKind::Paper,
+            "applies to servo = \"paper\" only (the proportional servo smooths with filter_steps)");
+  s.servo_update_steps = static_cast<int>(update_steps);
+  const std::int64_t max_steps = t.get<std::int64_t>("max_steps", 0);
+  t.require("max_steps", max_steps >= 0, "must be 0 (no limit) or a positive number of consolidation steps");
+  s.max_consolidation_steps = static_cast<std::uint64_t>(max_steps);
   s.platen_max_speed = t.get<double>("max_speed", s.platen_max_speed);
   t.require("max_speed", s.platen_max_speed >= 0.0, "must be 0 (the shear velocity) or a positive speed (m/s)");
   s.stress_tolerance = t.get<double>("tolerance", s.stress_tolerance);
@@ -307,9 +316,15 @@ ShearSeriesConfig build(toml::table root, const std::string& file,
   read_contact(section(top, "contact", kContactKeys), s);
   const TableReader sample = section(top, "sample", kSampleKeys);
   read_sample(sample, s);
-  read_consolidation(section(top, "consolidation", kConsolidationKeys), s);
+  const TableReader consolidation = section(top, "consolidation", kConsolidationKeys);
+  read_consolidation(consolidation, s);
   const TableReader shear = section(top, "shear", kShearKeys);
   read_shear(shear, s);
+  // Angles from a sample sheared before its stress held would be wrong without a word: a consolidation
+  // cut short is for smoke tests only.
+  consolidation.require("max_steps", s.max_consolidation_steps == 0 || s.max_shear_steps > 0,
+                        "is a smoke-test limit: it needs shear.max_steps too (a full test shears only a "
+                        "consolidated sample)");
   read_micro(section(top, "micro", kMicroKeys), s);
   const TableReader output = section(top, "output", kOutputKeys);
   c.output_directory = output.get<std::string>("directory", "runs/" + c.name);
