@@ -11,6 +11,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "bed_scene.hpp"
 #include "sigran/geometry/wall.hpp"
@@ -62,6 +63,7 @@ int main(int argc, char** argv) {
 
   std::size_t count = 20000;
   std::string out_path, bed_path, checkpoint_path, state_path;
+  bool unsorted = false;
   double box_x = 0.055, box_y = 0.055, restitution = 0.16, rolling_friction = 5e-6;
   int threads = 1;
   long steps = 1000, warmup = 200;
@@ -88,6 +90,7 @@ int main(int argc, char** argv) {
   run->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 4096));
   run->add_option("--state-out", state_path,
                   "CSV of the final state (x,y,z,vx,vy,vz,wx,wy,wz per bead, 17 digits), to compare builds");
+  run->add_flag("--unsorted", unsorted, "keep the bed file's particle order (no spatial sort before the run)");
 
   CLI::App* forces = app.add_subcommand("forces", "contact forces of the first force evaluation, as CSV");
   physics_options(forces);
@@ -139,6 +142,11 @@ int main(int argc, char** argv) {
     }
     omp_set_num_threads(threads);
     sim.initialise();
+    // As a direct shear test does with its sample (and LIGGGHTS with its atoms): neighbours in space
+    // become neighbours in memory. --unsorted keeps the bed file's order, to measure what that buys.
+    std::vector<std::int32_t> slot(sim.particles.size());  // bed row -> simulation index
+    for (std::size_t i = 0; i < slot.size(); ++i) slot[i] = static_cast<std::int32_t>(i);
+    if (!unsorted) slot = sim.sort_spatially();
     sim.run(static_cast<std::uint64_t>(warmup));
     const auto t0 = std::chrono::steady_clock::now();
     sim.run(static_cast<std::uint64_t>(steps));
@@ -148,10 +156,12 @@ int main(int argc, char** argv) {
       out.precision(17);
       out << "x,y,z,vx,vy,vz,wx,wy,wz\n";
       const sigran::Particles& p = sim.particles;
-      for (std::size_t i = 0; i < p.size(); ++i)
+      for (std::size_t row = 0; row < p.size(); ++row) {  // in the bed file's order, whatever the sort
+        const auto i = static_cast<std::size_t>(slot[row]);
         out << p.position[i].x << ',' << p.position[i].y << ',' << p.position[i].z << ',' << p.velocity[i].x << ','
             << p.velocity[i].y << ',' << p.velocity[i].z << ',' << p.angular_velocity[i].x << ','
             << p.angular_velocity[i].y << ',' << p.angular_velocity[i].z << '\n';
+      }
       if (!out) throw std::runtime_error("cannot write " + state_path);
     }
     const double n = static_cast<double>(sim.particles.size());

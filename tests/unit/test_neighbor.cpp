@@ -102,3 +102,62 @@ TEST(NeighborList, HistorySurvivesRebuild) {
   EXPECT_GT(carried, 100u);
   EXPECT_GT(fresh, 0u);
 }
+
+// Renumbering (the spatial sort): the same pairs under the new numbers, rows sorted, each pair with its
+// own history, and the stored forces flipped exactly where the pair's order flipped.
+TEST(NeighborList, RenumberKeepsEveryPairWithItsHistory) {
+  Domain d;
+  d.lo = {0, 0, 0};
+  d.hi = {0.016, 0.012, 0.012};
+  Particles p = random_packing(600, 0.0, d, 7);
+  const auto n = static_cast<int32_t>(p.size());
+  const double skin = 0.1e-3;
+  NeighborList nl;
+  nl.build(p, d, {}, skin);
+  // Mark every pair's history with its own numbers (old i < old j), so that a mix-up shows.
+  std::vector<std::pair<int32_t, int32_t>> old_pairs = listed_pairs(nl);
+  for (std::size_t k = 0; k < old_pairs.size(); ++k) {
+    nl.pairs.history[k].spring_force = {double(old_pairs[k].first), double(old_pairs[k].second), 1.0};
+    nl.pairs.history[k].damping_force = {2.0, double(old_pairs[k].first), double(old_pairs[k].second)};
+    nl.pairs.history[k].stiffness = 1.0 + double(k);
+  }
+  std::vector<int32_t> new_of_old(n);
+  for (int32_t i = 0; i < n; ++i) new_of_old[i] = i;
+  std::shuffle(new_of_old.begin(), new_of_old.end(), std::mt19937_64(3));
+  std::vector<int32_t> old_of_new(n);
+  for (int32_t i = 0; i < n; ++i) old_of_new[new_of_old[i]] = i;
+  nl.renumber(new_of_old);
+
+  ASSERT_EQ(nl.pairs.offsets.size(), static_cast<std::size_t>(n) + 1);
+  ASSERT_EQ(nl.pairs.neighbors.size(), old_pairs.size());
+  std::size_t flipped = 0;
+  for (int32_t a = 0; a < n; ++a)
+    for (int32_t k = nl.pairs.offsets[a]; k < nl.pairs.offsets[a + 1]; ++k) {
+      const int32_t b = nl.pairs.neighbors[k];
+      ASSERT_LT(a, b);
+      if (k > nl.pairs.offsets[a]) {
+        ASSERT_LT(nl.pairs.neighbors[k - 1], b) << "row " << a << " not sorted";
+      }
+      const TangentialHistory& h = nl.pairs.history[k];
+      const int32_t oa = old_of_new[a], ob = old_of_new[b];
+      const bool flip = oa > ob;
+      const double sign = flip ? -1.0 : 1.0;
+      flipped += flip;
+      EXPECT_EQ(h.spring_force.x, sign * std::min(oa, ob));
+      EXPECT_EQ(h.spring_force.y, sign * std::max(oa, ob));
+      EXPECT_EQ(h.spring_force.z, sign);
+      EXPECT_EQ(h.damping_force.x, sign * 2.0);
+      EXPECT_EQ(h.damping_force.y, sign * std::min(oa, ob));
+    }
+  EXPECT_GT(flipped, old_pairs.size() / 4);  // a shuffle flips about half of them
+
+  // The renumbered list is the one a fresh build of the renumbered particles finds.
+  Particles q = p;
+  for (int32_t k = 0; k < n; ++k) {
+    q.position[k] = p.position[old_of_new[k]];
+    q.radius[k] = p.radius[old_of_new[k]];
+  }
+  NeighborList fresh;
+  fresh.build(q, d, {}, skin);
+  EXPECT_EQ(listed_pairs(fresh), listed_pairs(nl));
+}

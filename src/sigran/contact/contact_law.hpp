@@ -46,18 +46,21 @@ struct ContactForces {
 
 // Always inlined: called once per contact from the force loops, where a call (and the returned struct on
 // the stack) cost about a third of the pair loop (perf, dense_bed 20k).
-[[gnu::always_inline]] inline ContactForces contact_force(const PairParams& p, const ContactGeometry& g, TangentialHistory& h,
-                                   double dt) {
+[[gnu::always_inline]] inline ContactForces contact_force(const PairConstants& c, const ContactGeometry& g,
+                                                         TangentialHistory& h, double dt) {
+  const PairParams& p = c.params;
   ContactForces out;
   const Vec3& n = g.normal;
   const double dn = g.overlap;
+  // sqrt(R*) and sqrt(dn) serve K_n, k_s and k_t; c_t follows from sqrt(m* k_s) (PairConstants).
+  const double sqrt_r = std::sqrt(g.r_eff), sqrt_dn = std::sqrt(dn);
 
   // Normal: Hertz spring + viscous damping, never attractive.
-  const double kn = hertz::stiffness_coefficient(p.effective_youngs, g.r_eff);
-  const double fn_el = hertz::elastic_force(kn, dn);
-  const double ks = fn_el / dn;
+  const double ks = c.normal_stiffness_per_sqrt_r * sqrt_r * sqrt_dn;  // F_cn / dn = K_n sqrt(dn)
+  const double fn_el = ks * dn;                                        // K_n dn^(3/2)
   const double vn = dot(g.v_rel, n);
-  const double cn = damping::coefficient(p.damping_ratio_normal, g.m_eff, ks);
+  const double sqrt_mks = std::sqrt(g.m_eff * ks);
+  const double cn = c.normal_damping_per_sqrt_mk * sqrt_mks;  // 2 beta_n sqrt(m* k_s)
   double fn = fn_el - cn * vn;
   if (fn < 0.0) fn = 0.0;
   const double fn_damp = fn - fn_el;  // the damping force actually applied
@@ -66,7 +69,7 @@ struct ContactForces {
 
   // Tangential: Mindlin spring with history, viscous damping, Coulomb limit.
   const Vec3 vt = g.v_rel - vn * n;
-  const double kt = mindlin::stiffness(p.effective_shear, g.r_eff, dn);
+  const double kt = c.tangential_stiffness_per_sqrt_r * sqrt_r * sqrt_dn;  // 8 G* sqrt(R* dn)
   double stiffness_loss = 0.0;
   const Vec3 carried = mindlin::carried_spring_force(h, n, kt, stiffness_loss);
   const Vec3 spring = carried - (kt * dt) * vt;
@@ -83,7 +86,7 @@ struct ContactForces {
     out.dissipated_sliding = 0.5 * dot(carried + h.spring_force, spring - h.spring_force) / kt;
   } else {
     h.spring_force = spring;
-    const double ct = damping::coefficient(p.damping_ratio_tangential, g.m_eff, kt);
+    const double ct = c.tangential_damping_per_sqrt_mk * sqrt_mks;  // 2 beta_t sqrt(m* k_t)
     ft_damp = -ct * vt;
     ft = spring + ft_damp;
   }
@@ -103,6 +106,11 @@ struct ContactForces {
   out.rolling_torque = roll.torque_on_i;
   out.dissipated_rolling = roll.dissipated;
   return out;
+}
+
+// The same from the pair's parameters (tests, one-off evaluations): derives the constants first.
+inline ContactForces contact_force(const PairParams& p, const ContactGeometry& g, TangentialHistory& h, double dt) {
+  return contact_force(pair_constants(p), g, h, dt);
 }
 
 // A contact that opens this step: the second half of its last damping work, with the current v_rel.

@@ -38,11 +38,13 @@ inline Vec3 carried_spring_force(const TangentialHistory& h, const Vec3& n, doub
   f -= dot(f, n) * n;
   const double after2 = norm2(f);
   if (after2 > 0.0) f *= std::sqrt(before2 / after2);
+  const double inv_old = 1.0 / h.stiffness;  // one division for the ratio and the loss
   if (kt < h.stiffness) {
-    f *= kt / h.stiffness;
-    stiffness_loss = before2 * (1.0 - kt / h.stiffness) / (2.0 * h.stiffness);
+    const double ratio = kt * inv_old;
+    f *= ratio;
+    stiffness_loss = 0.5 * before2 * (1.0 - ratio) * inv_old;
   } else {
-    stiffness_loss = before2 * (1.0 / h.stiffness - 1.0 / kt) / 2.0;
+    stiffness_loss = 0.5 * before2 * (inv_old - 1.0 / kt);
   }
   return f;
 }

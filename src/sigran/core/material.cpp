@@ -1,11 +1,28 @@
 // Pair table: effective moduli (physics.md) and damping ratios for every material pair.
 #include "sigran/core/material.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "sigran/contact/restitution.hpp"
 
 namespace sigran {
+
+PairConstants pair_constants(const PairParams& p) {
+  PairConstants c;
+  c.params = p;
+  c.normal_stiffness_per_sqrt_r = 4.0 / 3.0 * p.effective_youngs;
+  c.tangential_stiffness_per_sqrt_r = 8.0 * p.effective_shear;
+  c.normal_damping_per_sqrt_mk = 2.0 * p.damping_ratio_normal;
+  c.tangential_damping_per_sqrt_mk =
+      2.0 * p.damping_ratio_tangential * std::sqrt(6.0 * p.effective_shear / p.effective_youngs);
+  return c;
+}
+
+void PairTable::refresh_constants() {
+  constants_.resize(params_.size());
+  for (std::size_t k = 0; k < params_.size(); ++k) constants_[k] = pair_constants(params_[k]);
+}
 
 PairTable::PairTable(std::vector<Material> materials)
     : materials_(std::move(materials)), count_(static_cast<int>(materials_.size())) {
@@ -14,6 +31,7 @@ PairTable::PairTable(std::vector<Material> materials)
   params_.resize(static_cast<std::size_t>(count_) * count_);
   for (int a = 0; a < count_; ++a)
     for (int b = 0; b < count_; ++b) set(a, b, PairInput{});
+  refresh_constants();
 }
 
 void PairTable::set_effective_moduli(int a, int b, PairParams& p) const {
@@ -34,6 +52,7 @@ void PairTable::set_elastic(int a, double youngs_modulus, double shear_modulus) 
     set_effective_moduli(a, b, params_[a * count_ + b]);
     params_[b * count_ + a] = params_[a * count_ + b];
   }
+  refresh_constants();
 }
 
 void PairTable::set(int a, int b, const PairInput& in) {
@@ -57,6 +76,7 @@ void PairTable::set(int a, int b, const PairInput& in) {
   }
   params_[a * count_ + b] = p;
   params_[b * count_ + a] = p;
+  refresh_constants();
 }
 
 int PairTable::find(const std::string& name) const {

@@ -41,6 +41,20 @@ struct PairParams {
   double damping_ratio_tangential = 0.0;  // beta_t (c_t = 2 beta_t sqrt(m* k_t)); = beta_n but for LIGGGHTS mapping
 };
 
+// The constants of one pair as the force loops use them, derived from PairParams (never checkpointed:
+// recomputed whenever a pair changes). With K_n = 4/3 E* sqrt(R*) and k_t = 8 G* sqrt(R* dn), the Hertz
+// secant stiffness k_s = K_n sqrt(dn) and k_t share sqrt(R*) and sqrt(dn), and k_t / k_s = 6 G* / E* is a
+// constant of the pair: so c_t = 2 beta_t sqrt(m* k_t) is a constant times sqrt(m* k_s). The contact law
+// then needs two square roots fewer per contact (the divider and square-root unit bound the pair loop).
+struct PairConstants {
+  PairParams params;
+  double normal_stiffness_per_sqrt_r = 0.0;      // 4/3 E*, Pa: K_n = this sqrt(R*)
+  double tangential_stiffness_per_sqrt_r = 0.0;  // 8 G*, Pa: k_t = this sqrt(R* dn)
+  double normal_damping_per_sqrt_mk = 0.0;       // 2 beta_n: c_n = this sqrt(m* k_s)
+  double tangential_damping_per_sqrt_mk = 0.0;   // 2 beta_t sqrt(6 G* / E*): c_t = this sqrt(m* k_s)
+};
+PairConstants pair_constants(const PairParams& p);
+
 class PairTable {
  public:
   PairTable() = default;
@@ -51,6 +65,7 @@ class PairTable {
   // sample preparation does; every pair keeps its friction and damping ratios.
   void set_elastic(int a, double youngs_modulus, double shear_modulus = 0.0);
   const PairParams& operator()(int a, int b) const { return params_[a * count_ + b]; }
+  const PairConstants& constants(int a, int b) const { return constants_[a * count_ + b]; }
   const Material& material(int a) const { return materials_[a]; }
   const std::vector<Material>& materials() const { return materials_; }
   int count() const { return count_; }
@@ -78,12 +93,15 @@ class PairTable {
     if (count_ < 0 || static_cast<std::size_t>(count_) != materials_.size() ||
         params_.size() != materials_.size() * materials_.size())
       in.fail("inconsistent material table");
+    refresh_constants();
   }
 
  private:
   void set_effective_moduli(int a, int b, PairParams& p) const;
+  void refresh_constants();
   std::vector<Material> materials_;
   std::vector<PairParams> params_;
+  std::vector<PairConstants> constants_;  // of params_, same order
   int count_ = 0;
 };
 

@@ -175,6 +175,62 @@ void NeighborList::build(const Particles& p, const Domain& domain, const std::ve
   }
 }
 
+void NeighborList::renumber(const std::vector<int32_t>& new_of_old) {
+  const auto n = static_cast<int32_t>(new_of_old.size());
+  if (pairs.offsets.size() != static_cast<std::size_t>(n) + 1)
+    throw std::logic_error("NeighborList::renumber: the lists are not of the current particles (build first)");
+  // Pairs: counted per new row, then placed, then each row sorted by its new neighbour.
+  next_.offsets.assign(n + 1, 0);
+  for (int32_t i = 0; i < n; ++i)
+    for (int32_t k = pairs.offsets[i]; k < pairs.offsets[i + 1]; ++k)
+      ++next_.offsets[std::min(new_of_old[i], new_of_old[pairs.neighbors[k]]) + 1];
+  for (int32_t i = 0; i < n; ++i) next_.offsets[i + 1] += next_.offsets[i];
+  next_.neighbors.resize(pairs.neighbors.size());
+  next_.history.resize(pairs.history.size());
+  {
+    std::vector<int32_t> fill(next_.offsets.begin(), next_.offsets.end() - 1);
+    for (int32_t i = 0; i < n; ++i)
+      for (int32_t k = pairs.offsets[i]; k < pairs.offsets[i + 1]; ++k) {
+        int32_t a = new_of_old[i], b = new_of_old[pairs.neighbors[k]];
+        TangentialHistory h = pairs.history[k];
+        if (a > b) {
+          std::swap(a, b);
+          h.spring_force = -h.spring_force;
+          h.damping_force = -h.damping_force;
+        }
+        next_.neighbors[fill[a]] = b;
+        next_.history[fill[a]++] = h;
+      }
+  }
+  std::vector<std::pair<int32_t, TangentialHistory>> row;
+  for (int32_t i = 0; i < n; ++i) {
+    const int32_t b0 = next_.offsets[i], b1 = next_.offsets[i + 1];
+    row.clear();
+    for (int32_t k = b0; k < b1; ++k) row.emplace_back(next_.neighbors[k], next_.history[k]);
+    std::sort(row.begin(), row.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (int32_t k = b0; k < b1; ++k) {
+      next_.neighbors[k] = row[k - b0].first;
+      next_.history[k] = row[k - b0].second;
+    }
+  }
+  std::swap(pairs, next_);
+  // Walls: the same particles, renumbered and re-sorted with their history.
+  for (WallList& w : walls) {
+    row.clear();
+    for (std::size_t k = 0; k < w.particles.size(); ++k) row.emplace_back(new_of_old[w.particles[k]], w.history[k]);
+    std::sort(row.begin(), row.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (std::size_t k = 0; k < row.size(); ++k) {
+      w.particles[k] = row[k].first;
+      w.history[k] = row[k].second;
+    }
+  }
+  // The cell scratch speaks of the old numbering: the next build recomputes it.
+  for (int32_t& i : cell_particles_) i = new_of_old[i];
+  std::vector<int32_t> cells(cell_of_.size());
+  for (std::size_t i = 0; i < cell_of_.size(); ++i) cells[new_of_old[i]] = cell_of_[i];
+  cell_of_.swap(cells);
+}
+
 std::vector<std::pair<int32_t, int32_t>> brute_force_pairs(const Particles& p, const Domain& domain,
                                                            double skin) {
   std::vector<std::pair<int32_t, int32_t>> out;

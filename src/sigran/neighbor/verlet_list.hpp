@@ -35,6 +35,16 @@ class NeighborList {
   // the contact history of every pair that stays listed.
   void build(const Particles& p, const Domain& domain, const std::vector<Wall>& walls, double skin);
 
+  // The particles of the last build, cell by cell (z, then y, then x): new index -> old index of a
+  // spatial renumbering, in which neighbours in space are mostly neighbours in memory.
+  const std::vector<int32_t>& cell_order() const { return cell_particles_; }
+
+  // Renumbers the particles: particle i becomes new_of_old[i] (a permutation of 0..n-1; the lists must
+  // be of the current particles, i.e. built since the last one was added). Rows are re-sorted and keep
+  // their contact history; a pair whose order flips keeps its contact with the signs of the stored
+  // forces flipped (they act on the row's particle).
+  void renumber(const std::vector<int32_t>& new_of_old);
+
   PairList pairs;
   std::vector<WallList> walls;
   std::size_t builds = 0;

@@ -234,6 +234,9 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
     });
     rep.at_rest = rep.at_rest && r.at_rest;
     if (sim.lost_particles() > 0) throw std::runtime_error("sample preparation: particles left the box in " + stage);
+    // The layer lies where it will stay: neighbours in space become neighbours in memory (the poured
+    // cloud was in placement order), which the next layers, the stiffening and every test run faster on.
+    sim.sort_spatially();
     if (checkpoint != nullptr) save_layers(layer + 1);
   }
   if (pour_youngs != s.grain.youngs_modulus) {
@@ -624,6 +627,9 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
   out.inertial_number = inertial_number(s, normal_stress, out.velocity);
   const double area = pl.area;
   const double target_force = normal_stress * area;
+  // A sample prepared by this build is sorted already (after every layer); one from an older checkpoint
+  // is not. No particle index is held yet: frames and records start with the test.
+  sim.sort_spatially();
 
   // The platen: a face over the whole box, carried horizontally by the upper half (never moves in x).
   const double top = bed_top(sim.particles);

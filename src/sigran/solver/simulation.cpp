@@ -203,27 +203,41 @@ void Simulation::pair_forces(ThreadBuffers& buf) {
   // Scalar sums kept in registers, written once: the buffers' scalars share cache lines with pointers.
   double d_sliding = 0.0, d_rolling = 0.0, d_damping = 0.0;
   std::size_t contacts = 0;
-  Vec3* force = buf.force.data();
-  Vec3* torque = buf.torque.data();
-  double* sliding = buf.sliding.data();
-  double* rolling = buf.rolling.data();
+  // Raw, non-aliasing pointers: through the std::vectors the compiler must assume that every store to a
+  // force may have changed a vector's own data pointer, and reloads about ten of them per contact.
+  Vec3* __restrict__ force = buf.force.data();
+  Vec3* __restrict__ torque = buf.torque.data();
+  double* __restrict__ sliding = buf.sliding.data();
+  double* __restrict__ rolling = buf.rolling.data();
+  const Vec3* __restrict__ position = p.position.data();
+  const Vec3* __restrict__ velocity = p.velocity.data();
+  const Vec3* __restrict__ spin = p.angular_velocity.data();
+  const double* __restrict__ radius = p.radius.data();
+  const double* __restrict__ inv_mass = p.inv_mass.data();
+  const double* __restrict__ inv_inertia = p.inv_inertia.data();
+  const std::int32_t* __restrict__ material = p.material.data();
+  const std::int32_t* __restrict__ offsets = list.offsets.data();
+  const std::int32_t* __restrict__ neighbors = list.neighbors.data();
+  TangentialHistory* __restrict__ history = list.history.data();
+  const Domain box = domain;
 #pragma omp for schedule(static) nowait
   for (std::int32_t i = 0; i < n; ++i) {
-    const Vec3 xi = p.position[i];
-    const double ri = p.radius[i];
-    const int mi = p.material[i];
-    for (std::int32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
-      const std::int32_t j = list.neighbors[k];
-      Vec3 d = xi - p.position[j];
-      if constexpr (Periodic) d = domain.minimum_image(d);
-      const double rj = p.radius[j];
+    const Vec3 xi = position[i];
+    const double ri = radius[i];
+    const int mi = material[i];
+    const std::int32_t row_end = offsets[i + 1];
+    for (std::int32_t k = offsets[i]; k < row_end; ++k) {
+      const std::int32_t j = neighbors[k];
+      Vec3 d = xi - position[j];
+      if constexpr (Periodic) d = box.minimum_image(d);
+      const double rj = radius[j];
       const double rsum = ri + rj;
       const double dist2 = norm2(d);
-      TangentialHistory& h = list.history[k];
+      TangentialHistory& h = history[k];
       if (dist2 >= rsum * rsum) {
         if (h.stiffness != 0.0) {  // opened this step
           const Vec3 nn = (1.0 / std::sqrt(dist2)) * d;
-          const Vec3 v_rel = p.velocity[i] - p.velocity[j] - cross(ri * p.angular_velocity[i] + rj * p.angular_velocity[j], nn);
+          const Vec3 v_rel = velocity[i] - velocity[j] - cross(ri * spin[i] + rj * spin[j], nn);
           d_damping += close_contact(h, v_rel, dt);
         }
         continue;
@@ -232,13 +246,12 @@ void Simulation::pair_forces(ThreadBuffers& buf) {
       ContactGeometry g;
       g.normal = (1.0 / dist) * d;
       g.overlap = rsum - dist;
-      g.v_rel = p.velocity[i] - p.velocity[j] - cross(ri * p.angular_velocity[i] + rj * p.angular_velocity[j], g.normal);
-      g.w_rel = p.angular_velocity[i] - p.angular_velocity[j];
+      g.v_rel = velocity[i] - velocity[j] - cross(ri * spin[i] + rj * spin[j], g.normal);
+      g.w_rel = spin[i] - spin[j];
       g.r_eff = ri * rj / rsum;
-      g.m_eff = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
-      const double inv_ii = p.inv_inertia[i], inv_ij = p.inv_inertia[j];
-      g.inertia_eff = 1.0 / (inv_ii + inv_ij);
-      const ContactForces c = contact_force(pairs(mi, p.material[j]), g, h, dt);
+      g.m_eff = 1.0 / (inv_mass[i] + inv_mass[j]);
+      g.inertia_eff = 1.0 / (inv_inertia[i] + inv_inertia[j]);
+      const ContactForces c = contact_force(pairs.constants(mi, material[j]), g, h, dt);
       force[i] += c.force;
       force[j] -= c.force;
       torque[i] += c.rolling_torque - ri * c.n_cross_ft;
@@ -286,7 +299,7 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
       g.r_eff = ri;
       g.m_eff = p.mass[i];
       g.inertia_eff = 1.0 / p.inv_inertia[i];
-      const ContactForces c = contact_force(pairs(p.material[i], wall.material), g, h, dt);
+      const ContactForces c = contact_force(pairs.constants(p.material[i], wall.material), g, h, dt);
       buf.force[i] += c.force;
       buf.torque[i] += c.rolling_torque - ri * c.n_cross_ft;
       buf.sliding[i] += c.dissipated_sliding;
@@ -537,6 +550,34 @@ void Simulation::load(BinaryReader& in) {
   for (const Wall& w : walls) fits = fits && w.material >= 0 && w.material < pairs.count();
   if (!fits) in.fail("inconsistent state (lists, walls or materials out of range)");
   allocate_buffers();  // scratch of the force evaluation, zeroed at every step
+}
+
+namespace {
+template <class T>
+void permute(std::vector<T>& values, const std::vector<std::int32_t>& old_of_new) {
+  std::vector<T> out(values.size());
+  for (std::size_t k = 0; k < out.size(); ++k) out[k] = values[old_of_new[k]];
+  values.swap(out);
+}
+}  // namespace
+
+std::vector<std::int32_t> Simulation::sort_spatially() {
+  if (!initialised_) initialise();
+  rebuild_lists();  // the cells of the current positions, and lists of every particle
+  const std::vector<std::int32_t> old_of_new = lists_.cell_order();
+  std::vector<std::int32_t> new_of_old(old_of_new.size());
+  for (std::size_t k = 0; k < old_of_new.size(); ++k) new_of_old[old_of_new[k]] = static_cast<std::int32_t>(k);
+  Particles& p = particles;
+  // Every array of Particles, each once: one added there must be added here (the size check says so).
+  static_assert(sizeof(Particles) == 13 * sizeof(std::vector<double>), "sort_spatially: permute every array");
+  for (auto* v : {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque, &p.rotation})
+    permute(*v, old_of_new);
+  for (auto* v : {&p.dissipated_sliding, &p.dissipated_rolling, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia})
+    permute(*v, old_of_new);
+  permute(p.material, old_of_new);
+  permute(position_at_build_, old_of_new);
+  lists_.renumber(new_of_old);
+  return new_of_old;
 }
 
 void Simulation::allocate_buffers() {

@@ -73,6 +73,14 @@ class Simulation {
   void load(BinaryReader& in);
   int team() const { return team_; }
 
+  // Renumbers the particles in the order of the neighbour grid's cells, so that neighbours in space are
+  // neighbours in memory (the force loop then finds most of a contact's data in cache: measured 20-25 %
+  // less time on a 20 000-bead bed). Every per-particle array and the contact histories follow; the
+  // physics is unchanged (forces are summed in another order: differences at rounding level). Particle
+  // indices held outside the simulation are invalid afterwards: call it where none are held (after a
+  // sample's preparation, on loading a bed). Returns new_of_old (particle i is now new_of_old[i]).
+  std::vector<std::int32_t> sort_spatially();
+
  private:
   // One per OpenMP thread, each on its own cache lines: a thread writes only its own buffer in the
   // contact loops (no atomics), and the fixed-order sum over buffers keeps runs bit-identical.
