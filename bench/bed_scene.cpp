@@ -81,11 +81,16 @@ Bed dense_bed_data(const BedSpec& spec, const std::string& cache) {
     req.hi = {w - 1e-6, w - 1e-6, cloud_height + 3e-3};
     req.count = spec.count;
     req.seed = spec.seed;
+    // The largest beads exclude about 30 times their volume at the cloud's 0.15: a 100 000-bead cloud met
+    // one that 2000 tries could not place (94 985 placed). More tries change nothing where 2000 sufficed.
+    req.max_attempts_per_sphere = 100000;
     const SizeDistribution psd = SizeDistribution::seed_glass_beads();
     req.radius_min = 0.5 * psd.min_diameter();  // bounds for the placement grid
     req.radius_max = 0.5 * psd.max_diameter();
     const Placement pl = place_spheres(req, [&](std::mt19937_64& rng) { return 0.5 * psd.sample_diameter(rng); });
-    if (!pl.complete) throw std::runtime_error("dense_bed: the cloud region is too small for the beads");
+    if (!pl.complete)
+      throw std::runtime_error("dense_bed: the cloud region is too small for the beads (" +
+                               std::to_string(pl.position.size()) + " of " + std::to_string(spec.count) + " placed)");
     for (std::size_t i = 0; i < pl.position.size(); ++i) pour.particles.add(pl.position[i], {}, {}, pl.radius[i], 2450.0, 0);
     pour.initialise();
     RestCriterion rest;

@@ -67,6 +67,8 @@ TEST(ShearConfig, PaperExampleIsTheFullScaleTest) {
   EXPECT_DOUBLE_EQ(s.deposition_friction, 0.05);
   EXPECT_DOUBLE_EQ(s.deposition_youngs_modulus, 5e6);
   EXPECT_EQ(s.servo, ServoKind::Paper);
+  EXPECT_EQ(s.servo_update_steps, 1);  // the paper's literal eq. 7
+  EXPECT_EQ(s.max_consolidation_steps, 0u);
   EXPECT_DOUBLE_EQ(s.shear_displacement, 8e-3);
   EXPECT_DOUBLE_EQ(s.inertial_number, 1e-3);
   EXPECT_DOUBLE_EQ(s.shear_velocity, 0.0);

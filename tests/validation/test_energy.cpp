@@ -102,6 +102,45 @@ TEST(Determinism, SameThreadCountSameBytes) {
 #endif
 }
 
+TEST(Determinism, TwoThreadsAgreeWithOne) {
+  // Each thread owns a block of particles with their pair rows and wall contacts (compute_forces): a
+  // contact dropped or counted twice at a block's edge would show here, far above the rounding that the
+  // other order of the sums brings.
+#ifdef _OPENMP
+  const int previous = omp_get_max_threads();
+#endif
+  auto run_with = [](int threads) {
+#ifdef _OPENMP
+    omp_set_num_threads(threads);
+#endif
+    PairInput pp;
+    pp.sliding_friction = 0.3;
+    pp.rolling_friction = 2e-5;
+    pp.damping_ratio = 0.2;
+    Simulation sim = gas_box(pp, {0, 0, -9.81}, 1500);
+    sim.initialise();
+    sim.run(3000);
+    return sim;
+  };
+  const Simulation one = run_with(1);
+  const Simulation two = run_with(2);
+#ifdef _OPENMP
+  omp_set_num_threads(previous);
+  EXPECT_EQ(two.team(), 2);
+#endif
+  ASSERT_EQ(one.particles.size(), two.particles.size());
+  double max_dx = 0.0;
+  for (std::size_t i = 0; i < one.particles.size(); ++i)
+    max_dx = std::max(max_dx, norm(one.particles.position[i] - two.particles.position[i]));
+  EXPECT_LT(max_dx, 1e-12) << "m";
+  EXPECT_EQ(one.contact_count(), two.contact_count());
+  EXPECT_GT(one.contact_count(), 0u);
+  for (std::size_t w = 0; w < one.walls.size(); ++w)
+    EXPECT_LT(norm(one.walls[w].force_from_particles - two.walls[w].force_from_particles),
+              1e-9 * (norm(one.walls[w].force_from_particles) + 1e-12))
+        << one.walls[w].name;
+}
+
 TEST(Determinism, TeamFixedAtInitialise) {
   // A simulation keeps the thread team it was initialised with: lowering the OpenMP thread count later
   // (a caller's omp_set_num_threads) must neither leave a per-thread buffer stale nor change the result.

@@ -169,7 +169,13 @@ SeriesEstimate estimate_series(const DirectShearSpec& spec, const std::vector<do
     auto steps = static_cast<std::uint64_t>(spec.shear_displacement / shear_velocity(spec, s) / p.time_step);
     if (spec.max_shear_steps > 0) steps = std::min(steps, spec.max_shear_steps);
     e.shear_steps += steps;
-    particle_steps += (static_cast<double>(steps) + 0.04 / p.time_step) * n;  // + consolidation
+    // + consolidation: measured 7.5e4-1.6e5 steps (quick default, 2026-12-14) and 8e4-3.6e5 steps (eq. 7 at
+    // real stiffness, results/servo-real-stiffness-2026-12-15): steps, not simulated time, are what it
+    // takes (a budget of 0.04 s was 3.2e6 steps at the full-scale step, an estimate of 15 h for a smoke
+    // test); a smoke test's consolidation.max_steps caps it.
+    const double consolidation_steps =
+        spec.max_consolidation_steps > 0 ? static_cast<double>(spec.max_consolidation_steps) : 1.5e5;
+    particle_steps += (static_cast<double>(steps) + consolidation_steps) * n;
   }
   e.seconds = particle_steps / rate;
   // Per particle: the SoA store (about 200 B); half-list entries within the skin (about 8, each a 4 B index

@@ -198,7 +198,6 @@ template <bool Periodic>
 void Simulation::pair_forces(ThreadBuffers& buf) {
   const Particles& p = particles;
   PairList& list = lists_.pairs;
-  const auto n = static_cast<std::int32_t>(p.size());
   const double dt = time_step;
   // Scalar sums kept in registers, written once: the buffers' scalars share cache lines with pointers.
   double d_sliding = 0.0, d_rolling = 0.0, d_damping = 0.0;
@@ -220,8 +219,7 @@ void Simulation::pair_forces(ThreadBuffers& buf) {
   const std::int32_t* __restrict__ neighbors = list.neighbors.data();
   TangentialHistory* __restrict__ history = list.history.data();
   const Domain box = domain;
-#pragma omp for schedule(static) nowait
-  for (std::int32_t i = 0; i < n; ++i) {
+  for (std::int32_t i = static_cast<std::int32_t>(buf.first); i < static_cast<std::int32_t>(buf.last); ++i) {
     const Vec3 xi = position[i];
     const double ri = radius[i];
     const int mi = material[i];
@@ -278,10 +276,13 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
   for (std::size_t w = 0; w < walls.size(); ++w) {
     const Wall& wall = walls[w];
     WallList& list = lists_.walls[w];
-    const auto m = static_cast<std::int64_t>(list.particles.size());
+    // This thread's own particles only (the list is sorted by particle): its buffer stays within the
+    // range that its pair rows write, and the reduction reads no more than that.
+    const auto begin = std::lower_bound(list.particles.begin(), list.particles.end(), static_cast<std::int32_t>(buf.first));
+    const auto end = std::lower_bound(begin, list.particles.end(), static_cast<std::int32_t>(buf.last));
+    const std::int64_t k0 = begin - list.particles.begin(), k1 = end - list.particles.begin();
     Vec3 wf, wt;
-#pragma omp for schedule(static) nowait
-    for (std::int64_t k = 0; k < m; ++k) {
+    for (std::int64_t k = k0; k < k1; ++k) {
       const std::int32_t i = list.particles[k];
       TangentialHistory& h = list.history[k];
       ContactGeometry g;
@@ -323,11 +324,23 @@ void Simulation::compute_forces() {
   const bool periodic = domain.any_periodic();
 #pragma omp parallel num_threads(team_)
   {
-    ThreadBuffers& buf = buffers_[thread_id()];
-    std::fill(buf.force.begin(), buf.force.end(), Vec3{});
-    std::fill(buf.torque.begin(), buf.torque.end(), Vec3{});
-    std::fill(buf.sliding.begin(), buf.sliding.end(), 0.0);
-    std::fill(buf.rolling.begin(), buf.rolling.end(), 0.0);
+    // Each thread owns a contiguous block of particles, [first, last): it evaluates their pair rows
+    // (partners j > i, mostly just above the block once the particles are sorted spatially) and their
+    // wall contacts, so it writes its buffer only in [first, touched). Only that range is cleared and
+    // reduced: with T threads each clears and the reduction reads about n / T entries per buffer, not n.
+    const int me = thread_id();
+    ThreadBuffers& buf = buffers_[me];
+    buf.first = n * me / team_;
+    buf.last = n * (me + 1) / team_;
+    buf.touched = buf.last;
+    const std::int32_t* offsets = lists_.pairs.offsets.data();
+    const std::int32_t* neighbors = lists_.pairs.neighbors.data();
+    for (std::int64_t i = buf.first; i < buf.last; ++i)
+      if (offsets[i + 1] > offsets[i]) buf.touched = std::max<std::int64_t>(buf.touched, neighbors[offsets[i + 1] - 1] + 1);
+    std::fill(buf.force.begin() + buf.first, buf.force.begin() + buf.touched, Vec3{});
+    std::fill(buf.torque.begin() + buf.first, buf.torque.begin() + buf.touched, Vec3{});
+    std::fill(buf.sliding.begin() + buf.first, buf.sliding.begin() + buf.touched, 0.0);
+    std::fill(buf.rolling.begin() + buf.first, buf.rolling.begin() + buf.touched, 0.0);
     std::fill(buf.wall_force.begin(), buf.wall_force.end(), Vec3{});
     std::fill(buf.wall_torque.begin(), buf.wall_torque.end(), Vec3{});
     buf.d_sliding = buf.d_rolling = buf.d_damping = 0.0;
@@ -343,6 +356,7 @@ void Simulation::compute_forces() {
       Vec3 f = p.mass[i] * g, t;
       double ds = 0.0, dr = 0.0;
       for (const auto& b : buffers_) {
+        if (i < b.first || i >= b.touched) continue;
         f += b.force[i];
         t += b.torque[i];
         ds += b.sliding[i];

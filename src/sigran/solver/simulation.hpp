@@ -90,6 +90,8 @@ class Simulation {
     std::vector<Vec3> wall_force, wall_torque;
     double d_sliding = 0, d_rolling = 0, d_damping = 0, gravity_power = 0;
     std::size_t contacts = 0;
+    // This step: the thread's own particles [first, last) and the end of the range it writes.
+    std::int64_t first = 0, last = 0, touched = 0;
   };
 
   void allocate_buffers();  // per-thread force buffers for team_ threads, n particles, the walls
