@@ -186,10 +186,17 @@ def force_check(sigran_bed, bed_path, work, tolerance, speed):
 
 
 def run_ours(sigran_bed, bed, steps, threads):
+    # Under /usr/bin/time, as each LIGGGHTS rank is: getrusage() inside sigran_bed would report the peak of
+    # this Python process too (Linux keeps ru_maxrss across the fork and exec), 40-150 MB more here.
     env = dict(os.environ, OMP_NUM_THREADS=str(threads), OMP_PROC_BIND="false")
-    r = json.loads(sh([sigran_bed, "run", "--bed", bed, "--steps", str(steps), "--warmup", "0", "--threads",
-                       str(threads), "--restitution", str(RESTITUTION)], env=env))
-    return r["particle_steps_per_s"], r["peak_rss_bytes"], r
+    cmd = ["/usr/bin/time", "-f", "maxrss_kb %M", sigran_bed, "run", "--bed", bed, "--steps", str(steps),
+           "--warmup", "0", "--threads", str(threads), "--restitution", str(RESTITUTION)]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if p.returncode != 0:
+        fail("%s failed (exit %d): %s" % (" ".join(cmd), p.returncode, p.stderr.strip()[-2000:]))
+    r = json.loads(p.stdout)
+    rss = [int(m.group(1)) * 1024 for m in liggghts_io._RSS_RE.finditer(p.stderr)]
+    return r["particle_steps_per_s"], (rss[-1] if rss else r["peak_rss_bytes"]), r
 
 
 def run_lig(work, data, box, n, dt, skin, steps, ranks):
@@ -315,10 +322,13 @@ def main():
             z = ours[-1][2]["contacts_per_particle"]
             if lig:
                 l_rate = statistics.median(r[0] for r in lig)
-                l_mem = statistics.median(r[1] for r in lig)
-                out("| LIGGGHTS | %d | %.3g | %.0f | - | 1 |" % (t, l_rate, l_mem / 1e6))
-                out("| SiGran | %d | %.3g | %.0f | %.2f | %.2fx speed, %.2fx memory |"
-                    % (t, o_rate, o_mem / 1e6, z, o_rate / l_rate, o_mem / l_mem))
+                # A rank's /usr/bin/time line is now and then lost when mpirun exits first: such a run
+                # has no memory figure; the median is over the runs that have one.
+                mems = [r[1] for r in lig if r[1] is not None]
+                l_mem = statistics.median(mems) if mems else None
+                out("| LIGGGHTS | %d | %.3g | %s | - | 1 |" % (t, l_rate, "%.0f" % (l_mem / 1e6) if l_mem else "-"))
+                out("| SiGran | %d | %.3g | %.0f | %.2f | %.2fx speed, %s memory |"
+                    % (t, o_rate, o_mem / 1e6, z, o_rate / l_rate, "%.2fx" % (o_mem / l_mem) if l_mem else "-"))
             else:
                 out("| SiGran | %d | %.3g | %.0f | %.2f | - |" % (t, o_rate, o_mem / 1e6, z))
             if t == threads[0]:

@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
       sigran::bench::write_bed(bed_from_checkpoint(checkpoint_path, box_x, box_y), out_path, false);
       return 0;
     }
-    const Bed bed = sigran::bench::read_bed(bed_path);
+    Bed bed = sigran::bench::read_bed(bed_path);
     BedPhysics physics = BedPhysics::liggghts(restitution);
     physics.rolling_friction = rolling_friction;
     sigran::Simulation sim = sigran::bench::bed_simulation(bed, physics);
@@ -140,6 +140,7 @@ int main(int argc, char** argv) {
       if (!out) throw std::runtime_error("cannot write " + out_path);
       return 0;
     }
+    bed = Bed{};  // the simulation holds the particles now: the file's copy would only add to the peak memory
     omp_set_num_threads(threads);
     sim.initialise();
     // As a direct shear test does with its sample (and LIGGGHTS with its atoms): neighbours in space

@@ -576,8 +576,10 @@ void permute(std::vector<T>& values, const std::vector<std::int32_t>& old_of_new
 }  // namespace
 
 std::vector<std::int32_t> Simulation::sort_spatially() {
+  // The cells of the last build order the particles well enough (they moved less than a skin since);
+  // lists of every particle are what renumber needs. No extra build: it would cost a third list's memory.
   if (!initialised_) initialise();
-  rebuild_lists();  // the cells of the current positions, and lists of every particle
+  if (lists_.pairs.offsets.size() != particles.size() + 1) rebuild_lists();
   const std::vector<std::int32_t> old_of_new = lists_.cell_order();
   std::vector<std::int32_t> new_of_old(old_of_new.size());
   for (std::size_t k = 0; k < old_of_new.size(); ++k) new_of_old[old_of_new[k]] = static_cast<std::int32_t>(k);
