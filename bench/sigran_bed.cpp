@@ -1,10 +1,10 @@
 // sigran_bed: the SiGran side of the LIGGGHTS comparison (bench/compare_liggghts.py). Prepares or
 // exports a settled bed as CSV, times a fixed number of steps on it, and dumps the contact forces of the
 // first force evaluation, so that the script can set both codes the same task and compare their answers.
-#include <CLI/CLI.hpp>
 #include <omp.h>
 #include <sys/resource.h>
 
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -44,8 +44,9 @@ Bed bed_from_checkpoint(const std::string& file, double box_x, double box_y) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     const sigran::Vec3 x = p.position[i];
     constexpr double kOverlap = 1e-6;  // m: beads press into the walls by nanometres at rest
-    if (x.x - p.radius[i] < -kOverlap || x.x + p.radius[i] > box_x + kOverlap || x.y - p.radius[i] < -kOverlap ||
-        x.y + p.radius[i] > box_y + kOverlap || x.z - p.radius[i] < -kOverlap)
+    if (x.x - p.radius[i] < -kOverlap || x.x + p.radius[i] > box_x + kOverlap ||
+        x.y - p.radius[i] < -kOverlap || x.y + p.radius[i] > box_y + kOverlap ||
+        x.z - p.radius[i] < -kOverlap)
       throw std::runtime_error(file + ": bead " + std::to_string(i) + " is not inside the box [0, " +
                                std::to_string(box_x) + "] x [0, " + std::to_string(box_y) + "] m");
     bed.position.push_back(x);
@@ -68,11 +69,13 @@ int main(int argc, char** argv) {
   int threads = 1;
   long steps = 1000, warmup = 200;
 
-  CLI::App* prepare = app.add_subcommand("prepare", "pour and settle a dense_bed of COUNT beads into a bed CSV");
+  CLI::App* prepare =
+      app.add_subcommand("prepare", "pour and settle a dense_bed of COUNT beads into a bed CSV");
   prepare->add_option("--count", count, "beads")->check(CLI::Range(1, 10000000));
   prepare->add_option("--out", out_path, "bed CSV to write")->required();
 
-  CLI::App* from_ckpt = app.add_subcommand("export", "write the prepared sample of a direct shear run as a bed CSV");
+  CLI::App* from_ckpt =
+      app.add_subcommand("export", "write the prepared sample of a direct shear run as a bed CSV");
   from_ckpt->add_option("--checkpoint", checkpoint_path, "RUNDIR/checkpoint/sample.ckpt")->required();
   from_ckpt->add_option("--box", box_x, "inner length of the box, m (its width: --box-y)");
   from_ckpt->add_option("--box-y", box_y, "inner width of the box, m");
@@ -80,21 +83,27 @@ int main(int argc, char** argv) {
 
   auto physics_options = [&](CLI::App* c) {
     c->add_option("--bed", bed_path, "bed CSV")->required();
-    c->add_option("--restitution", restitution, "restitution coefficient, LIGGGHTS's mapping")->check(CLI::Range(0.001, 1.0));
+    c->add_option("--restitution", restitution, "restitution coefficient, LIGGGHTS's mapping")
+        ->check(CLI::Range(0.001, 1.0));
     c->add_option("--rolling-friction", rolling_friction, "rolling-resistance lever arm, m");
   };
   CLI::App* run = app.add_subcommand("run", "time STEPS steps on the bed; one JSON line on stdout");
   physics_options(run);
   run->add_option("--steps", steps, "timed steps")->check(CLI::Range(1L, 1000000000L));
-  run->add_option("--warmup", warmup, "untimed steps first (lists and contact history form)")->check(CLI::Range(0L, 1000000L));
+  run->add_option("--warmup", warmup, "untimed steps first (lists and contact history form)")
+      ->check(CLI::Range(0L, 1000000L));
   run->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 4096));
   run->add_option("--state-out", state_path,
                   "CSV of the final state (x,y,z,vx,vy,vz,wx,wy,wz per bead, 17 digits), to compare builds");
-  run->add_flag("--unsorted", unsorted, "keep the bed file's particle order (no spatial sort before the run)");
+  run->add_flag("--unsorted", unsorted,
+                "keep the bed file's particle order (no spatial sort before the run)");
 
   CLI::App* forces = app.add_subcommand("forces", "contact forces of the first force evaluation, as CSV");
   physics_options(forces);
-  forces->add_option("--out", out_path, "CSV: i,j (1-based, bed order; j = 0 for a wall),fn_x,fn_y,fn_z,f_x,f_y,f_z,overlap")->required();
+  forces
+      ->add_option("--out", out_path,
+                   "CSV: i,j (1-based, bed order; j = 0 for a wall),fn_x,fn_y,fn_z,f_x,f_y,f_z,overlap")
+      ->required();
 
   CLI11_PARSE(app, argc, argv);
   try {
@@ -134,8 +143,9 @@ int main(int argc, char** argv) {
                                std::numeric_limits<double>::max(), normal, overlap);
         }
         const sigran::Vec3 total = c.normal_force + c.tangential_force;
-        out << c.i + 1 << ',' << (c.j >= 0 ? c.j + 1 : 0) << ',' << c.normal_force.x << ',' << c.normal_force.y << ','
-            << c.normal_force.z << ',' << total.x << ',' << total.y << ',' << total.z << ',' << overlap << '\n';
+        out << c.i + 1 << ',' << (c.j >= 0 ? c.j + 1 : 0) << ',' << c.normal_force.x << ','
+            << c.normal_force.y << ',' << c.normal_force.z << ',' << total.x << ',' << total.y << ','
+            << total.z << ',' << overlap << '\n';
       }
       if (!out) throw std::runtime_error("cannot write " + out_path);
       return 0;
@@ -159,8 +169,8 @@ int main(int argc, char** argv) {
       const sigran::Particles& p = sim.particles;
       for (std::size_t row = 0; row < p.size(); ++row) {  // in the bed file's order, whatever the sort
         const auto i = static_cast<std::size_t>(slot[row]);
-        out << p.position[i].x << ',' << p.position[i].y << ',' << p.position[i].z << ',' << p.velocity[i].x << ','
-            << p.velocity[i].y << ',' << p.velocity[i].z << ',' << p.angular_velocity[i].x << ','
+        out << p.position[i].x << ',' << p.position[i].y << ',' << p.position[i].z << ',' << p.velocity[i].x
+            << ',' << p.velocity[i].y << ',' << p.velocity[i].z << ',' << p.angular_velocity[i].x << ','
             << p.angular_velocity[i].y << ',' << p.angular_velocity[i].z << '\n';
       }
       if (!out) throw std::runtime_error("cannot write " + state_path);
@@ -168,11 +178,13 @@ int main(int argc, char** argv) {
     const double n = static_cast<double>(sim.particles.size());
     std::printf(
         "{\"code\": \"sigran\", \"particles\": %zu, \"threads\": %d, \"steps\": %ld, \"seconds\": %.6g, "
-        "\"particle_steps_per_s\": %.6g, \"contacts_per_particle\": %.6g, \"time_step_s\": %.17g, \"skin_m\": %.17g, "
+        "\"particle_steps_per_s\": %.6g, \"contacts_per_particle\": %.6g, \"time_step_s\": %.17g, "
+        "\"skin_m\": %.17g, "
         "\"list_entries_per_particle\": %.6g, \"peak_rss_bytes\": %.6g, \"lost\": %zu}\n",
         sim.particles.size(), threads, steps, seconds, n * static_cast<double>(steps) / seconds,
-        sigran::coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, false), sim.time_step, sim.skin,
-        static_cast<double>(sim.neighbors().pairs.neighbors.size()) / n, peak_rss_bytes(), sim.lost_particles());
+        sigran::coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, false), sim.time_step,
+        sim.skin, static_cast<double>(sim.neighbors().pairs.neighbors.size()) / n, peak_rss_bytes(),
+        sim.lost_particles());
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sigran_bed: error: %s\n", e.what());

@@ -88,7 +88,8 @@ TEST(Determinism, SameThreadCountSameBytes) {
     sim.run(5000);
     std::vector<double> bytes;
     for (std::size_t i = 0; i < sim.particles.size(); ++i)
-      for (const Vec3* v : {&sim.particles.position[i], &sim.particles.velocity[i], &sim.particles.angular_velocity[i]})
+      for (const Vec3* v :
+           {&sim.particles.position[i], &sim.particles.velocity[i], &sim.particles.angular_velocity[i]})
         bytes.insert(bytes.end(), {v->x, v->y, v->z});
     bytes.push_back(sim.energy_report().books.sliding);
     return bytes;

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "sigran/io/binary_io.hpp"
 #include "support/box_scene.hpp"
 
 using namespace sigran;
@@ -56,8 +57,8 @@ TEST(SpatialSort, RenumberedRunEndsInTheSameState) {
   // network stays many orders below a nanometre (1e-9 of a 1 mm bead) and 1e-9 of the speeds.
   EXPECT_LT(max_dx, 1e-12) << "m";
   EXPECT_LT(max_dv, 1e-9 * v_scale) << "m/s";
-  std::printf("%zu particles, %zu contacts, max |dx| %.2e m, max |dv| %.2e m/s of %.2e\n", plain.particles.size(),
-              plain.contact_count(), max_dx, max_dv, v_scale);
+  std::printf("%zu particles, %zu contacts, max |dx| %.2e m, max |dv| %.2e m/s of %.2e\n",
+              plain.particles.size(), plain.contact_count(), max_dx, max_dv, v_scale);
   EXPECT_GT(plain.contact_count(), plain.particles.size());  // a settling bed, not a gas
   EXPECT_EQ(plain.contact_count(), sorted.contact_count());
   const EnergyBooks a = plain.energy_report().books;
@@ -65,4 +66,30 @@ TEST(SpatialSort, RenumberedRunEndsInTheSameState) {
   EXPECT_NEAR(a.sliding, b.sliding, 1e-9 * std::fabs(a.sliding));
   EXPECT_NEAR(a.damping, b.damping, 1e-9 * std::fabs(a.damping));
   EXPECT_NEAR(a.rolling, b.rolling, 1e-9 * std::fabs(a.rolling) + 1e-30);
+}
+
+// A simulation read from a checkpoint sorts exactly as the one it was saved from (a resumed series sorts
+// its prepared sample at the start of each test): the order comes from the positions, not from scratch
+// that a checkpoint does not keep.
+TEST(SpatialSort, LoadedSimulationSortsAsTheSavedOne) {
+  Simulation original = shaken_box();
+  original.run(2000);
+  BinaryWriter w;
+  original.save(w);
+  const std::string bytes = w.take();
+  BinaryReader in(bytes, "checkpoint");
+  Simulation loaded;
+  loaded.load(in);
+  const std::vector<std::int32_t> a = original.sort_spatially();
+  const std::vector<std::int32_t> b = loaded.sort_spatially();
+  EXPECT_EQ(a, b);
+  original.run(200);
+  loaded.run(200);
+  ASSERT_EQ(original.particles.size(), loaded.particles.size());
+  for (std::size_t i = 0; i < original.particles.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(original.particles.position[i][k], loaded.particles.position[i][k]) << i;
+      ASSERT_EQ(original.particles.velocity[i][k], loaded.particles.velocity[i][k]) << i;
+    }
+  }
 }

@@ -14,8 +14,10 @@ PairConstants pair_constants(const PairParams& p) {
   c.normal_stiffness_per_sqrt_r = 4.0 / 3.0 * p.effective_youngs;
   c.tangential_stiffness_per_sqrt_r = 8.0 * p.effective_shear;
   c.normal_damping_per_sqrt_mk = 2.0 * p.damping_ratio_normal;
-  c.tangential_damping_per_sqrt_mk =
-      2.0 * p.damping_ratio_tangential * std::sqrt(6.0 * p.effective_shear / p.effective_youngs);
+  c.tangential_damping_per_sqrt_mk =  // E* = 0 (no material yet) would give 0/0
+      p.effective_youngs > 0.0
+          ? 2.0 * p.damping_ratio_tangential * std::sqrt(6.0 * p.effective_shear / p.effective_youngs)
+          : 0.0;
   return c;
 }
 
@@ -39,8 +41,8 @@ void PairTable::set_effective_moduli(int a, int b, PairParams& p) const {
   const Material& mb = materials_.at(b);
   p.effective_youngs = 1.0 / ((1.0 - ma.poisson_ratio * ma.poisson_ratio) / ma.youngs_modulus +
                               (1.0 - mb.poisson_ratio * mb.poisson_ratio) / mb.youngs_modulus);
-  p.effective_shear = 1.0 / ((2.0 - ma.poisson_ratio) / ma.shear_modulus +
-                             (2.0 - mb.poisson_ratio) / mb.shear_modulus);
+  p.effective_shear =
+      1.0 / ((2.0 - ma.poisson_ratio) / ma.shear_modulus + (2.0 - mb.poisson_ratio) / mb.shear_modulus);
 }
 
 void PairTable::set_elastic(int a, double youngs_modulus, double shear_modulus) {

@@ -42,17 +42,14 @@ void carry_row(const TangentialHistory* prev_hist, const int32_t* prev_keys, std
 
 }  // namespace
 
-void NeighborList::build(const Particles& p, const Domain& domain, const std::vector<Wall>& wall_list,
-                         double skin) {
+const std::vector<int32_t>& NeighborList::bin_cells(const Particles& p, const Domain& domain, double skin) {
   const auto n = static_cast<int32_t>(p.size());
-  ++builds;
-
   // Grid: cells at least one largest cut-off wide.
   double r_max = 0.0;
   for (double r : p.radius) r_max = std::max(r_max, r);
   const double cutoff = 2.0 * r_max + skin;
   Vec3 lo, hi;
-  int dims[3];
+  int* dims = grid_dims_;
   for (int k = 0; k < 3; ++k) {
     if (domain.periodic[k]) {
       lo[k] = domain.lo[k];
@@ -70,7 +67,9 @@ void NeighborList::build(const Particles& p, const Domain& domain, const std::ve
     // Cap the cell count so that a blown-up run (one particle far away) cannot exhaust memory.
     dims[k] = std::clamp(static_cast<int>(extent / cutoff), 1, 1024);
   }
-  const double cell_w[3] = {(hi[0] - lo[0]) / dims[0], (hi[1] - lo[1]) / dims[1], (hi[2] - lo[2]) / dims[2]};
+  grid_lo_ = lo;
+  for (int k = 0; k < 3; ++k) grid_cell_[k] = (hi[k] - lo[k]) / dims[k];
+  const double* cell_w = grid_cell_;
   auto cell_coord = [&](const Vec3& x, int k) {
     if (cell_w[k] <= 0.0) return 0;
     const int c = static_cast<int>((x[k] - lo[k]) / cell_w[k]);
@@ -91,6 +90,22 @@ void NeighborList::build(const Particles& p, const Domain& domain, const std::ve
     std::vector<int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
     for (int32_t i = 0; i < n; ++i) cell_particles_[fill[cell_of_[i]]++] = i;
   }
+  return cell_particles_;
+}
+
+void NeighborList::build(const Particles& p, const Domain& domain, const std::vector<Wall>& wall_list,
+                         double skin) {
+  const auto n = static_cast<int32_t>(p.size());
+  ++builds;
+  bin_cells(p, domain, skin);
+  const Vec3 lo = grid_lo_;
+  const int* dims = grid_dims_;
+  const double* cell_w = grid_cell_;
+  auto cell_coord = [&](const Vec3& x, int k) {
+    if (cell_w[k] <= 0.0) return 0;
+    const int c = static_cast<int>((x[k] - lo[k]) / cell_w[k]);
+    return std::clamp(c, 0, dims[k] - 1);
+  };
 
   // Rows, built per thread over contiguous blocks of i, then concatenated in order.
   const int threads = thread_count();
@@ -114,8 +129,10 @@ void NeighborList::build(const Particles& p, const Domain& domain, const std::ve
             bool inside = true;
             for (int k = 0; k < 3; ++k) {
               if (c[k] < 0 || c[k] >= dims[k]) {
-                if (domain.periodic[k]) c[k] = (c[k] + dims[k]) % dims[k];
-                else inside = false;
+                if (domain.periodic[k])
+                  c[k] = (c[k] + dims[k]) % dims[k];
+                else
+                  inside = false;
               }
             }
             if (!inside) continue;
@@ -139,7 +156,8 @@ void NeighborList::build(const Particles& p, const Domain& domain, const std::ve
   next_.offsets[0] = 0;
   for (int32_t i = 0; i < n; ++i) next_.offsets[i + 1] = next_.offsets[i] + row_counts_[i];
   next_.neighbors.clear();
-  for (const auto& rows : thread_rows_) next_.neighbors.insert(next_.neighbors.end(), rows.begin(), rows.end());
+  for (const auto& rows : thread_rows_)
+    next_.neighbors.insert(next_.neighbors.end(), rows.begin(), rows.end());
   next_.history.resize(next_.neighbors.size());
 
   // Carry history row by row. Particles appended since the last build (a new layer) have no row yet:
@@ -178,7 +196,8 @@ void NeighborList::build(const Particles& p, const Domain& domain, const std::ve
 void NeighborList::renumber(const std::vector<int32_t>& new_of_old) {
   const auto n = static_cast<int32_t>(new_of_old.size());
   if (pairs.offsets.size() != static_cast<std::size_t>(n) + 1)
-    throw std::logic_error("NeighborList::renumber: the lists are not of the current particles (build first)");
+    throw std::logic_error(
+        "NeighborList::renumber: the lists are not of the current particles (build first)");
   // Pairs: counted per new row, then placed, then each row sorted by its new neighbour.
   next_.offsets.assign(n + 1, 0);
   for (int32_t i = 0; i < n; ++i)
@@ -217,7 +236,8 @@ void NeighborList::renumber(const std::vector<int32_t>& new_of_old) {
   // Walls: the same particles, renumbered and re-sorted with their history.
   for (WallList& w : walls) {
     row.clear();
-    for (std::size_t k = 0; k < w.particles.size(); ++k) row.emplace_back(new_of_old[w.particles[k]], w.history[k]);
+    for (std::size_t k = 0; k < w.particles.size(); ++k)
+      row.emplace_back(new_of_old[w.particles[k]], w.history[k]);
     std::sort(row.begin(), row.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
     for (std::size_t k = 0; k < row.size(); ++k) {
       w.particles[k] = row[k].first;

@@ -35,9 +35,11 @@ class NeighborList {
   // the contact history of every pair that stays listed.
   void build(const Particles& p, const Domain& domain, const std::vector<Wall>& walls, double skin);
 
-  // The particles of the last build, cell by cell (z, then y, then x): new index -> old index of a
-  // spatial renumbering, in which neighbours in space are mostly neighbours in memory.
-  const std::vector<int32_t>& cell_order() const { return cell_particles_; }
+  // Bins the particles into the build's grid (cells one largest cut-off wide) at their current
+  // positions and returns them cell by cell (z, then y, then x): new index -> old index of a spatial
+  // renumbering, in which neighbours in space are mostly neighbours in memory. From the positions alone,
+  // so a simulation read from a checkpoint gets the order the uninterrupted one got.
+  const std::vector<int32_t>& bin_cells(const Particles& p, const Domain& domain, double skin);
 
   // Renumbers the particles: particle i becomes new_of_old[i] (a permutation of 0..n-1; the lists must
   // be of the current particles, i.e. built since the last one was added). Rows are re-sorted and keep
@@ -78,6 +80,9 @@ class NeighborList {
  private:
   // Cell grid scratch, kept between builds so that a rebuild allocates nothing once warm.
   std::vector<int32_t> cell_start_, cell_particles_, cell_of_;
+  Vec3 grid_lo_;  // m, the grid of the last binning
+  int grid_dims_[3] = {1, 1, 1};
+  double grid_cell_[3] = {0, 0, 0};  // m
   std::vector<std::vector<int32_t>> thread_rows_;
   std::vector<int32_t> row_counts_;
   PairList next_;

@@ -31,10 +31,18 @@ int thread_id() {
   return 0;
 #endif
 }
+int threads_here() {  // in the enclosing parallel region (OpenMP may give fewer than asked)
+#ifdef _OPENMP
+  return omp_get_num_threads();
+#else
+  return 1;
+#endif
+}
 // Stored elastic energy of one contact: normal 2/5 K_n dn^(5/2), tangential |F_ct|^2 / (2 k_t).
 void add_contact_energy(EnergyState& e, const PairParams& pp, double r_eff, double overlap,
                         const TangentialHistory& h) {
-  e.elastic_normal += hertz::elastic_energy(hertz::stiffness_coefficient(pp.effective_youngs, r_eff), overlap);
+  e.elastic_normal +=
+      hertz::elastic_energy(hertz::stiffness_coefficient(pp.effective_youngs, r_eff), overlap);
   if (h.stiffness > 0.0) e.elastic_tangential += norm2(h.spring_force) / (2.0 * h.stiffness);
 }
 }  // namespace
@@ -49,7 +57,8 @@ void Simulation::initialise() {
   if (pairs.count() == 0) throw std::invalid_argument("no materials defined");
   double d_min = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    if (!(particles.radius[i] > 0.0)) throw std::invalid_argument("particle " + std::to_string(i) + " has a non-positive radius");
+    if (!(particles.radius[i] > 0.0))
+      throw std::invalid_argument("particle " + std::to_string(i) + " has a non-positive radius");
     if (d_min == 0.0 || 2 * particles.radius[i] < d_min) d_min = 2 * particles.radius[i];
   }
   // Initialising again (particles or walls added during a preparation) keeps the first choice.
@@ -57,7 +66,8 @@ void Simulation::initialise() {
   update_time_step();
   if (skin <= 0.0) skin = n > 0 ? 0.4 * d_min : 1e-4;
   for (int k = 0; k < 3; ++k) {
-    if (!(domain.hi[k] > domain.lo[k])) throw std::invalid_argument("domain: max must exceed min on every axis");
+    if (!(domain.hi[k] > domain.lo[k]))
+      throw std::invalid_argument("domain: max must exceed min on every axis");
     if (domain.periodic[k]) {
       double r_max = 0.0;
       for (double r : particles.radius) r_max = std::max(r_max, r);
@@ -92,7 +102,8 @@ void Simulation::initialise() {
     const std::vector<double> sliding = particles.dissipated_sliding, rolling = particles.dissipated_rolling;
     compute_forces();
     lists_.pairs.history = std::move(pair_history);
-    for (std::size_t w = 0; w < lists_.walls.size(); ++w) lists_.walls[w].history = std::move(wall_history[w]);
+    for (std::size_t w = 0; w < lists_.walls.size(); ++w)
+      lists_.walls[w].history = std::move(wall_history[w]);
     books_ = books;
     particles.dissipated_sliding = sliding;
     particles.dissipated_rolling = rolling;
@@ -109,7 +120,8 @@ void Simulation::update_time_step() {
     if (rayleigh_dt_ == 0.0 || dt_r < rayleigh_dt_) rayleigh_dt_ = dt_r;
   }
   if (automatic_time_step_) {
-    if (rayleigh_dt_ == 0.0) throw std::invalid_argument("no particles: the time step cannot be derived; set it");
+    if (rayleigh_dt_ == 0.0)
+      throw std::invalid_argument("no particles: the time step cannot be derived; set it");
     time_step = time_step_fraction * rayleigh_dt_;
   } else if (rayleigh_dt_ > 0.0 && time_step > rayleigh_dt_) {
     throw std::invalid_argument("time step " + std::to_string(time_step) + " s exceeds the Rayleigh limit " +
@@ -143,6 +155,7 @@ void Simulation::kick_and_drift() {
   const double dt = time_step, half = 0.5 * time_step;
   Particles& p = particles;
   const Vec3 g = gravity;
+  for (auto& b : buffers_) b.gravity_power = 0.0;  // a region given fewer threads leaves some unwritten
 #pragma omp parallel num_threads(team_)
   {
     double power = 0.0;
@@ -278,7 +291,8 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
     WallList& list = lists_.walls[w];
     // This thread's own particles only (the list is sorted by particle): its buffer stays within the
     // range that its pair rows write, and the reduction reads no more than that.
-    const auto begin = std::lower_bound(list.particles.begin(), list.particles.end(), static_cast<std::int32_t>(buf.first));
+    const auto begin =
+        std::lower_bound(list.particles.begin(), list.particles.end(), static_cast<std::int32_t>(buf.first));
     const auto end = std::lower_bound(begin, list.particles.end(), static_cast<std::int32_t>(buf.last));
     const std::int64_t k0 = begin - list.particles.begin(), k1 = end - list.particles.begin();
     Vec3 wf, wt;
@@ -290,8 +304,10 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
       const bool near = wall_contact(wall, p.position[i], ri, 0.0, g.normal, g.overlap);
       if (!near || g.overlap <= 0.0) {
         if (h.stiffness != 0.0) {  // opened this step
-          if (!near) wall_contact(wall, p.position[i], ri, std::numeric_limits<double>::max(), g.normal, g.overlap);
-          buf.d_damping += close_contact(h, p.velocity[i] - wall.velocity - cross(ri * p.angular_velocity[i], g.normal), dt);
+          if (!near)
+            wall_contact(wall, p.position[i], ri, std::numeric_limits<double>::max(), g.normal, g.overlap);
+          buf.d_damping += close_contact(
+              h, p.velocity[i] - wall.velocity - cross(ri * p.angular_velocity[i], g.normal), dt);
         }
         continue;
       }
@@ -328,26 +344,32 @@ void Simulation::compute_forces() {
     // (partners j > i, mostly just above the block once the particles are sorted spatially) and their
     // wall contacts, so it writes its buffer only in [first, touched). Only that range is cleared and
     // reduced: with T threads each clears and the reduction reads about n / T entries per buffer, not n.
-    const int me = thread_id();
-    ThreadBuffers& buf = buffers_[me];
-    buf.first = n * me / team_;
-    buf.last = n * (me + 1) / team_;
-    buf.touched = buf.last;
-    const std::int32_t* offsets = lists_.pairs.offsets.data();
-    const std::int32_t* neighbors = lists_.pairs.neighbors.data();
-    for (std::int64_t i = buf.first; i < buf.last; ++i)
-      if (offsets[i + 1] > offsets[i]) buf.touched = std::max<std::int64_t>(buf.touched, neighbors[offsets[i + 1] - 1] + 1);
-    std::fill(buf.force.begin() + buf.first, buf.force.begin() + buf.touched, Vec3{});
-    std::fill(buf.torque.begin() + buf.first, buf.torque.begin() + buf.touched, Vec3{});
-    std::fill(buf.sliding.begin() + buf.first, buf.sliding.begin() + buf.touched, 0.0);
-    std::fill(buf.rolling.begin() + buf.first, buf.rolling.begin() + buf.touched, 0.0);
-    std::fill(buf.wall_force.begin(), buf.wall_force.end(), Vec3{});
-    std::fill(buf.wall_torque.begin(), buf.wall_torque.end(), Vec3{});
-    buf.d_sliding = buf.d_rolling = buf.d_damping = 0.0;
-    buf.contacts = 0;
-    if (periodic) pair_forces<true>(buf);
-    else pair_forces<false>(buf);
-    wall_forces(buf);
+    // Blocks are per buffer (team_ of them); a thread takes every threads_here()-th, so that a region
+    // given fewer threads than the team (nested, OMP_DYNAMIC) still evaluates every particle.
+    for (int block = thread_id(); block < team_; block += threads_here()) {
+      ThreadBuffers& buf = buffers_[block];
+      buf.first = n * block / team_;
+      buf.last = n * (block + 1) / team_;
+      buf.touched = buf.last;
+      const std::int32_t* offsets = lists_.pairs.offsets.data();
+      const std::int32_t* neighbors = lists_.pairs.neighbors.data();
+      for (std::int64_t i = buf.first; i < buf.last; ++i)
+        if (offsets[i + 1] > offsets[i])
+          buf.touched = std::max<std::int64_t>(buf.touched, neighbors[offsets[i + 1] - 1] + 1);
+      std::fill(buf.force.begin() + buf.first, buf.force.begin() + buf.touched, Vec3{});
+      std::fill(buf.torque.begin() + buf.first, buf.torque.begin() + buf.touched, Vec3{});
+      std::fill(buf.sliding.begin() + buf.first, buf.sliding.begin() + buf.touched, 0.0);
+      std::fill(buf.rolling.begin() + buf.first, buf.rolling.begin() + buf.touched, 0.0);
+      std::fill(buf.wall_force.begin(), buf.wall_force.end(), Vec3{});
+      std::fill(buf.wall_torque.begin(), buf.wall_torque.end(), Vec3{});
+      buf.d_sliding = buf.d_rolling = buf.d_damping = 0.0;
+      buf.contacts = 0;
+      if (periodic)
+        pair_forces<true>(buf);
+      else
+        pair_forces<false>(buf);
+      wall_forces(buf);
+    }
 #pragma omp barrier
     Particles& p = particles;
     const Vec3 g = gravity;
@@ -394,8 +416,10 @@ void Simulation::update_walls() {
     wall.work += work;
     books_.boundary_work += work;
     wall_force_previous_[w] = on_particles;
-    if (wall.motion == WallMotion::Controlled) wall.velocity = wall.controller->velocity(wall, time_ + time_step, time_step);
-    else if (wall.motion == WallMotion::Fixed) wall.velocity = {};
+    if (wall.motion == WallMotion::Controlled)
+      wall.velocity = wall.controller->velocity(wall, time_ + time_step, time_step);
+    else if (wall.motion == WallMotion::Fixed)
+      wall.velocity = {};
   }
 }
 
@@ -414,7 +438,8 @@ EnergyState Simulation::energy_state() const {
       const double overlap = p.radius[i] + p.radius[j] - dist;
       if (overlap <= 0.0) continue;
       const PairParams& pp = pairs(p.material[i], p.material[j]);
-      add_contact_energy(e, pp, p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]), overlap, list.history[k]);
+      add_contact_energy(e, pp, p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]), overlap,
+                         list.history[k]);
     }
   for (std::size_t w = 0; w < walls.size() && w < lists_.walls.size(); ++w) {
     const WallList& wl = lists_.walls[w];
@@ -422,7 +447,8 @@ EnergyState Simulation::energy_state() const {
       const std::int32_t i = wl.particles[k];
       Vec3 normal;
       double overlap;
-      if (!wall_contact(walls[w], p.position[i], p.radius[i], 0.0, normal, overlap) || overlap <= 0.0) continue;
+      if (!wall_contact(walls[w], p.position[i], p.radius[i], 0.0, normal, overlap) || overlap <= 0.0)
+        continue;
       add_contact_energy(e, pairs(p.material[i], walls[w].material), p.radius[i], overlap, wl.history[k]);
     }
   }
@@ -441,8 +467,8 @@ constexpr std::uint64_t kSimulationTag = 0x53494752414e5331ull;  // "SIGRANS1": 
 
 void put_wall(BinaryWriter& out, const Wall& w) {
   out.put(w.name);
-  for (const Vec3& v : {w.center, w.u, w.v, w.n, w.velocity, w.force_from_particles, w.torque_from_particles,
-                        w.displacement})
+  for (const Vec3& v :
+       {w.center, w.u, w.v, w.n, w.velocity, w.force_from_particles, w.torque_from_particles, w.displacement})
     out.put(v);
   for (double x : {w.half_u, w.half_v, w.thickness, w.work}) out.put(x);
   out.put<std::int32_t>(w.material);
@@ -505,7 +531,8 @@ void Simulation::save(BinaryWriter& out) const {
 }
 
 void Simulation::load(BinaryReader& in) {
-  if (in.get<std::uint64_t>() != kSimulationTag) in.fail("not a SiGran simulation state (or another version)");
+  if (in.get<std::uint64_t>() != kSimulationTag)
+    in.fail("not a SiGran simulation state (or another version)");
   pairs.load(in);
   Particles& p = particles;
   in.get(p.position);
@@ -522,10 +549,10 @@ void Simulation::load(BinaryReader& in) {
   in.get(p.inv_inertia);
   in.get(p.material);
   const std::size_t n = p.size();
-  for (std::size_t size : {p.position.size(), p.velocity.size(), p.angular_velocity.size(), p.force.size(),
-                           p.torque.size(), p.rotation.size(), p.dissipated_sliding.size(),
-                           p.dissipated_rolling.size(), p.mass.size(), p.inv_mass.size(), p.inv_inertia.size(),
-                           p.material.size()})
+  for (std::size_t size :
+       {p.position.size(), p.velocity.size(), p.angular_velocity.size(), p.force.size(), p.torque.size(),
+        p.rotation.size(), p.dissipated_sliding.size(), p.dissipated_rolling.size(), p.mass.size(),
+        p.inv_mass.size(), p.inv_inertia.size(), p.material.size()})
     if (size != n) in.fail("particle arrays of different lengths");
   walls.clear();
   const auto wall_count = in.get<std::uint64_t>();
@@ -557,8 +584,8 @@ void Simulation::load(BinaryReader& in) {
   if (initialised_)
     fits = fits && position_at_build_.size() == n && wall_position_at_build_.size() == walls.size() &&
            wall_force_previous_.size() == walls.size() &&
-           (lists_.pairs.offsets.empty() || static_cast<std::size_t>(lists_.pairs.offsets.back()) ==
-                                                lists_.pairs.neighbors.size());
+           (lists_.pairs.offsets.empty() ||
+            static_cast<std::size_t>(lists_.pairs.offsets.back()) == lists_.pairs.neighbors.size());
   for (std::int32_t j : lists_.pairs.neighbors) fits = fits && j >= 0 && static_cast<std::size_t>(j) < n;
   for (std::int32_t m : p.material) fits = fits && m >= 0 && m < pairs.count();
   for (const Wall& w : walls) fits = fits && w.material >= 0 && w.material < pairs.count();
@@ -576,19 +603,23 @@ void permute(std::vector<T>& values, const std::vector<std::int32_t>& old_of_new
 }  // namespace
 
 std::vector<std::int32_t> Simulation::sort_spatially() {
-  // The cells of the last build order the particles well enough (they moved less than a skin since);
-  // lists of every particle are what renumber needs. No extra build: it would cost a third list's memory.
-  if (!initialised_) initialise();
-  if (lists_.pairs.offsets.size() != particles.size() + 1) rebuild_lists();
-  const std::vector<std::int32_t> old_of_new = lists_.cell_order();
+  // Lists of every particle are what renumber needs: a simulation with particles added since its last
+  // initialise() is initialised again first. The order comes from the positions alone (no extra build,
+  // which would change the lists' reference positions and cost a third list's memory at its peak).
+  if (!initialised_ || lists_.pairs.offsets.size() != particles.size() + 1 || buffers_.empty() ||
+      buffers_.front().force.size() != particles.size())
+    initialise();
+  const std::vector<std::int32_t> old_of_new = lists_.bin_cells(particles, domain, skin);
   std::vector<std::int32_t> new_of_old(old_of_new.size());
-  for (std::size_t k = 0; k < old_of_new.size(); ++k) new_of_old[old_of_new[k]] = static_cast<std::int32_t>(k);
+  for (std::size_t k = 0; k < old_of_new.size(); ++k)
+    new_of_old[old_of_new[k]] = static_cast<std::int32_t>(k);
   Particles& p = particles;
   // Every array of Particles, each once: one added there must be added here (the size check says so).
   static_assert(sizeof(Particles) == 13 * sizeof(std::vector<double>), "sort_spatially: permute every array");
   for (auto* v : {&p.position, &p.velocity, &p.angular_velocity, &p.force, &p.torque, &p.rotation})
     permute(*v, old_of_new);
-  for (auto* v : {&p.dissipated_sliding, &p.dissipated_rolling, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia})
+  for (auto* v :
+       {&p.dissipated_sliding, &p.dissipated_rolling, &p.radius, &p.mass, &p.inv_mass, &p.inv_inertia})
     permute(*v, old_of_new);
   permute(p.material, old_of_new);
   permute(position_at_build_, old_of_new);
