@@ -303,7 +303,9 @@ struct TestState {
   double guard_speed = 0.0;
 };
 
-constexpr std::uint64_t kTestTag = 0x53494752414e5454ull;  // "SIGRANTT"
+// "SIGRANT2": the layout with the consolidation history (2026-12-15); "SIGRANTT" was the one before it.
+constexpr std::uint64_t kTestTag = 0x53494752414e5432ull;
+constexpr std::uint64_t kTestTagBeforeConsolidationHistory = 0x53494752414e5454ull;
 
 void put_frame(BinaryWriter& w, const MicroFrame& f) {
   w.put<std::int8_t>(static_cast<std::int8_t>(f.state));
@@ -380,7 +382,11 @@ std::string save_test(const Simulation& sim, const TestState& st) {
 }
 
 void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
-  if (in.get<std::uint64_t>() != kTestTag) in.fail("not a direct shear test checkpoint");
+  const auto tag = in.get<std::uint64_t>();
+  if (tag == kTestTagBeforeConsolidationHistory)
+    in.fail("a test checkpoint of an older SiGran (before the consolidation history): run the test again from "
+            "its prepared sample (remove this file and resume)");
+  if (tag != kTestTag) in.fail("not a direct shear test checkpoint");
   sim.load(in);
   st.stage = in.get<std::int32_t>();
   in.get(st.platen_index);
