@@ -72,6 +72,21 @@ TEST(Energy, DissipativeBooksCloseAgainstWorkPutIn) {
       << "closure " << r.closure_error() << " J of input " << r.input() << " J";
 }
 
+namespace {
+// The determinism tests' scene: a frictional, rolling, damped gas of 1500 spheres settling under gravity
+// in a closed box, after `steps` steps.
+Simulation settling_gas(std::uint64_t steps) {
+  PairInput pp;
+  pp.sliding_friction = 0.3;
+  pp.rolling_friction = 2e-5;
+  pp.damping_ratio = 0.2;
+  Simulation sim = gas_box(pp, {0, 0, -9.81}, 1500);
+  sim.initialise();
+  sim.run(steps);
+  return sim;
+}
+}  // namespace
+
 TEST(Determinism, SameThreadCountSameBytes) {
   // Two threads whatever the environment says (ctest sets one): the reductions must be in a fixed order.
 #ifdef _OPENMP
@@ -79,13 +94,7 @@ TEST(Determinism, SameThreadCountSameBytes) {
   omp_set_num_threads(2);
 #endif
   auto final_state = [] {
-    PairInput pp;
-    pp.sliding_friction = 0.3;
-    pp.rolling_friction = 2e-5;
-    pp.damping_ratio = 0.2;
-    Simulation sim = gas_box(pp, {0, 0, -9.81}, 1500);
-    sim.initialise();
-    sim.run(5000);
+    Simulation sim = settling_gas(5000);
     std::vector<double> bytes;
     for (std::size_t i = 0; i < sim.particles.size(); ++i)
       for (const Vec3* v :
@@ -114,14 +123,7 @@ TEST(Determinism, TwoThreadsAgreeWithOne) {
 #ifdef _OPENMP
     omp_set_num_threads(threads);
 #endif
-    PairInput pp;
-    pp.sliding_friction = 0.3;
-    pp.rolling_friction = 2e-5;
-    pp.damping_ratio = 0.2;
-    Simulation sim = gas_box(pp, {0, 0, -9.81}, 1500);
-    sim.initialise();
-    sim.run(3000);
-    return sim;
+    return settling_gas(3000);
   };
   const Simulation one = run_with(1);
   const Simulation two = run_with(2);
