@@ -28,8 +28,10 @@
 
 namespace {
 
-// Throughput assumed for the up-front estimate, before anything is measured on this machine.
-constexpr double assumed_particle_steps_per_thread = 3e6;
+// Throughput assumed for the up-front estimate, before anything is measured on this machine. Measured
+// 2026-12-15 (2-core Xeon, spatially sorted): 1.05e7 particle-steps/s shearing the full-scale test on 2
+// threads; the quick default series took 5 min 20 s where 3e6 per thread estimated 8 min 19 s.
+constexpr double assumed_particle_steps_per_thread = 4.5e6;
 
 void error_line(const std::string& message) {
   std::string line = message;
