@@ -1,5 +1,5 @@
 // Neighbour lists against a brute-force O(N^2) search on random polydisperse packings (4:1 size ratio),
-// open and periodic; and contact history carried across a rebuild.
+// open and periodic; and the contact history kept by pair across a rebuild and a renumbering.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -71,40 +71,49 @@ INSTANTIATE_TEST_SUITE_P(Boundaries, NeighborVsBruteForce,
                                            std::array<bool, 3>{false, true, true},
                                            std::array<bool, 3>{true, true, true}));
 
-TEST(NeighborList, HistorySurvivesRebuild) {
+// The contact history is kept by pair (PairContacts), not by list entry: a rebuild leaves it alone, and
+// the merge in the force loop relies on every pair that can touch being listed again, in (i, j) order.
+TEST(NeighborList, RebuildKeepsContactsAndListsEveryTouchingPair) {
   Domain d;
   d.lo = {0, 0, 0};
   d.hi = {0.01, 0.01, 0.01};
   Particles p = random_packing(400, 0.0, d, 7);
+  const double skin = 0.2e-3;
   NeighborList nl;
-  nl.build(p, d, {}, 0.2e-3);
-  // Tag every entry with its pair, then move particles a little and rebuild.
-  for (std::size_t i = 0; i + 1 < nl.pairs.offsets.size(); ++i)
-    for (int32_t k = nl.pairs.offsets[i]; k < nl.pairs.offsets[i + 1]; ++k)
-      nl.pairs.history[k] = {Vec3{double(i), double(nl.pairs.neighbors[k]), 1.0}, 1.0, {}};
+  nl.build(p, d, {}, skin);
+  std::vector<PairContact> tagged;
+  for (const auto& [i, j] : listed_pairs(nl))
+    tagged.push_back({i, j, {Vec3{double(i), double(j), 1.0}, 1.0, {}}});
+  const auto half = static_cast<int32_t>(p.size() / 2);
+  nl.contacts.assign(tagged, {0, half, static_cast<int32_t>(p.size())});
+  ASSERT_EQ(nl.contacts.segments.size(), 2u);
+  ASSERT_GT(nl.contacts.segments[0].size(), 0u);
+  ASSERT_GT(nl.contacts.segments[1].size(), 0u);
+  EXPECT_LT(nl.contacts.segments[0].back().i, half);
+  EXPECT_GE(nl.contacts.segments[1].front().i, half);
   std::mt19937_64 rng(3);
   std::normal_distribution<double> step(0.0, 0.05e-3);
   for (auto& x : p.position) x += Vec3{step(rng), step(rng), step(rng)};
-  nl.build(p, d, {}, 0.2e-3);
-  std::size_t carried = 0, fresh = 0;
-  for (std::size_t i = 0; i + 1 < nl.pairs.offsets.size(); ++i)
-    for (int32_t k = nl.pairs.offsets[i]; k < nl.pairs.offsets[i + 1]; ++k) {
-      const TangentialHistory& h = nl.pairs.history[k];
-      if (h.stiffness == 1.0) {
-        EXPECT_EQ(h.spring_force.x, double(i));
-        EXPECT_EQ(h.spring_force.y, double(nl.pairs.neighbors[k]));
-        ++carried;
-      } else {
-        EXPECT_EQ(h.stiffness, 0.0);
-        ++fresh;
-      }
-    }
-  EXPECT_GT(carried, 100u);
-  EXPECT_GT(fresh, 0u);
+  nl.build(p, d, {}, skin);
+  const std::vector<PairContact> kept = nl.contacts.gathered();
+  ASSERT_EQ(kept.size(), tagged.size());
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    EXPECT_EQ(kept[k].i, tagged[k].i);
+    EXPECT_EQ(kept[k].j, tagged[k].j);
+    EXPECT_EQ(kept[k].history.spring_force.x, double(kept[k].i));
+  }
+  const TangentialHistory* h = nl.contacts.find(tagged[7].i, tagged[7].j);
+  ASSERT_NE(h, nullptr);
+  EXPECT_EQ(h->spring_force.y, double(tagged[7].j));
+  EXPECT_EQ(nl.contacts.find(tagged[7].j, tagged[7].i), nullptr);
+  // Every pair within the skin is listed again (brute force), so no contact can be missed by the merge.
+  auto expected = brute_force_pairs(p, d, skin);
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(listed_pairs(nl), expected);
 }
 
-// Renumbering (the spatial sort): the same pairs under the new numbers, rows sorted, each pair with its
-// own history, and the stored forces flipped exactly where the pair's order flipped.
+// Renumbering (the spatial sort): the same pairs under the new numbers, rows sorted, each contact with its
+// own history, sorted again, and the stored forces flipped exactly where the pair's order flipped.
 TEST(NeighborList, RenumberKeepsEveryPairWithItsHistory) {
   Domain d;
   d.lo = {0, 0, 0};
@@ -114,13 +123,18 @@ TEST(NeighborList, RenumberKeepsEveryPairWithItsHistory) {
   const double skin = 0.1e-3;
   NeighborList nl;
   nl.build(p, d, {}, skin);
-  // Mark every pair's history with its own numbers (old i < old j), so that a mix-up shows.
+  // Every listed pair in contact, its history marked with its own numbers (old i < old j), so that a
+  // mix-up shows.
   std::vector<std::pair<int32_t, int32_t>> old_pairs = listed_pairs(nl);
+  std::vector<PairContact> marked;
   for (std::size_t k = 0; k < old_pairs.size(); ++k) {
-    nl.pairs.history[k].spring_force = {double(old_pairs[k].first), double(old_pairs[k].second), 1.0};
-    nl.pairs.history[k].damping_force = {2.0, double(old_pairs[k].first), double(old_pairs[k].second)};
-    nl.pairs.history[k].stiffness = 1.0 + double(k);
+    PairContact c{old_pairs[k].first, old_pairs[k].second, {}};
+    c.history.spring_force = {double(old_pairs[k].first), double(old_pairs[k].second), 1.0};
+    c.history.damping_force = {2.0, double(old_pairs[k].first), double(old_pairs[k].second)};
+    c.history.stiffness = 1.0 + double(k);
+    marked.push_back(c);
   }
+  nl.contacts.assign(marked, {0, n / 2, n});
   std::vector<int32_t> new_of_old(n);
   for (int32_t i = 0; i < n; ++i) new_of_old[i] = i;
   std::shuffle(new_of_old.begin(), new_of_old.end(), std::mt19937_64(3));
@@ -130,25 +144,34 @@ TEST(NeighborList, RenumberKeepsEveryPairWithItsHistory) {
 
   ASSERT_EQ(nl.pairs.offsets.size(), static_cast<std::size_t>(n) + 1);
   ASSERT_EQ(nl.pairs.neighbors.size(), old_pairs.size());
-  std::size_t flipped = 0;
   for (int32_t a = 0; a < n; ++a)
     for (int32_t k = nl.pairs.offsets[a]; k < nl.pairs.offsets[a + 1]; ++k) {
-      const int32_t b = nl.pairs.neighbors[k];
-      ASSERT_LT(a, b);
+      ASSERT_LT(a, nl.pairs.neighbors[k]);
       if (k > nl.pairs.offsets[a]) {
-        ASSERT_LT(nl.pairs.neighbors[k - 1], b) << "row " << a << " not sorted";
+        ASSERT_LT(nl.pairs.neighbors[k - 1], nl.pairs.neighbors[k]) << "row " << a << " not sorted";
       }
-      const TangentialHistory& h = nl.pairs.history[k];
-      const int32_t oa = old_of_new[a], ob = old_of_new[b];
-      const bool flip = oa > ob;
-      const double sign = flip ? -1.0 : 1.0;
-      flipped += flip;
-      EXPECT_EQ(h.spring_force.x, sign * std::min(oa, ob));
-      EXPECT_EQ(h.spring_force.y, sign * std::max(oa, ob));
-      EXPECT_EQ(h.spring_force.z, sign);
-      EXPECT_EQ(h.damping_force.x, sign * 2.0);
-      EXPECT_EQ(h.damping_force.y, sign * std::min(oa, ob));
     }
+  const std::vector<PairContact> renumbered = nl.contacts.gathered();
+  ASSERT_EQ(renumbered.size(), marked.size());
+  ASSERT_EQ(nl.contacts.segments.size(), 1u);
+  std::size_t flipped = 0;
+  for (std::size_t k = 0; k < renumbered.size(); ++k) {
+    const int32_t a = renumbered[k].i, b = renumbered[k].j;
+    ASSERT_LT(a, b);
+    if (k > 0) {
+      ASSERT_TRUE(renumbered[k - 1].i < a || (renumbered[k - 1].i == a && renumbered[k - 1].j < b));
+    }
+    const TangentialHistory& h = renumbered[k].history;
+    const int32_t oa = old_of_new[a], ob = old_of_new[b];
+    const bool flip = oa > ob;
+    const double sign = flip ? -1.0 : 1.0;
+    flipped += flip;
+    EXPECT_EQ(h.spring_force.x, sign * std::min(oa, ob));
+    EXPECT_EQ(h.spring_force.y, sign * std::max(oa, ob));
+    EXPECT_EQ(h.spring_force.z, sign);
+    EXPECT_EQ(h.damping_force.x, sign * 2.0);
+    EXPECT_EQ(h.damping_force.y, sign * std::min(oa, ob));
+  }
   EXPECT_GT(flipped, old_pairs.size() / 4);  // a shuffle flips about half of them
 
   // The renumbered list is the one a fresh build of the renumbered particles finds.

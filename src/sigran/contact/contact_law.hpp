@@ -12,6 +12,7 @@
 // damping on top); the work of that force on the slip is booked as sliding dissipation.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include "sigran/contact/hertz_normal.hpp"
@@ -61,8 +62,7 @@ struct ContactForces {
   const double vn = dot(g.v_rel, n);
   const double sqrt_mks = std::sqrt(g.m_eff * ks);
   const double cn = c.normal_damping_per_sqrt_mk * sqrt_mks;  // 2 beta_n sqrt(m* k_s)
-  double fn = fn_el - cn * vn;
-  if (fn < 0.0) fn = 0.0;
+  const double fn = std::max(fn_el - cn * vn, 0.0);
   const double fn_damp = fn - fn_el;  // the damping force actually applied
   out.elastic_normal = fn_el;
   out.normal = fn;
@@ -75,21 +75,18 @@ struct ContactForces {
   const Vec3 spring = carried - (kt * dt) * vt;
   const double limit = p.sliding_friction * fn_el;
   const double spring2 = norm2(spring);
-  Vec3 ft, ft_damp;
-  if (spring2 > limit * limit) {
-    const double spring_mag = std::sqrt(spring2);
-    h.spring_force = (limit / spring_mag) * spring;
-    ft = h.spring_force;
-    out.sliding = true;
-    // Work on this step's slip (F* - F_lim) / k_t by the force, trapezoidal between the carried and
-    // the limited spring force: that is exactly the work the kick-drift-kick integrator does.
-    out.dissipated_sliding = 0.5 * dot(carried + h.spring_force, spring - h.spring_force) / kt;
-  } else {
-    h.spring_force = spring;
-    const double ct = c.tangential_damping_per_sqrt_mk * sqrt_mks;  // 2 beta_t sqrt(m* k_t)
-    ft_damp = -ct * vt;
-    ft = spring + ft_damp;
-  }
+  // Selects, not branches, so that the loop over a batch of contacts vectorises (pair_forces).
+  const bool sliding = spring2 > limit * limit;
+  const double spring_mag = std::sqrt(spring2);
+  const Vec3 limited = (limit / (sliding ? spring_mag : 1.0)) * spring;
+  h.spring_force = select(sliding, limited, spring);
+  out.sliding = sliding;
+  // Work on this step's slip (F* - F_lim) / k_t by the force, trapezoidal between the carried and
+  // the limited spring force: that is exactly the work the kick-drift-kick integrator does.
+  out.dissipated_sliding = sliding ? 0.5 * dot(carried + limited, spring - limited) / kt : 0.0;
+  const double ct = c.tangential_damping_per_sqrt_mk * sqrt_mks;  // 2 beta_t sqrt(m* k_t)
+  const Vec3 ft_damp = select(sliding, Vec3{}, -ct * vt);  // no damping on top of Coulomb
+  const Vec3 ft = h.spring_force + ft_damp;
   out.dissipated_sliding += stiffness_loss;
   h.stiffness = kt;
 

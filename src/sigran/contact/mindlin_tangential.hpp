@@ -29,24 +29,24 @@ inline double stiffness(double effective_shear, double r_eff, double overlap) {
 // `stiffness_loss` receives the stored energy |F|^2/(2k) that the change of k_t removes (J, >= 0):
 // at fixed force when loading, by the rescale when unloading. It stands for Mindlin's micro-slip under
 // a varying normal load and is booked with the sliding dissipation, so that the books close.
-inline Vec3 carried_spring_force(const TangentialHistory& h, const Vec3& n, double kt, double& stiffness_loss) {
-  stiffness_loss = 0.0;
-  if (h.stiffness == 0.0) return {};
+// Without branches (selects only), so that a loop over contacts vectorises; every value taken is computed
+// exactly as the branching form computed it.
+[[gnu::always_inline]] inline Vec3 carried_spring_force(const TangentialHistory& h, const Vec3& n, double kt,
+                                                       double& stiffness_loss) {
   Vec3 f = h.spring_force;
   const double before2 = norm2(f);
-  if (before2 == 0.0) return f;
+  const bool carries = h.stiffness != 0.0 && before2 != 0.0;  // a new contact, or one with no spring yet
   f -= dot(f, n) * n;
   const double after2 = norm2(f);
-  if (after2 > 0.0) f *= std::sqrt(before2 / after2);
-  const double inv_old = 1.0 / h.stiffness;  // one division for the ratio and the loss
-  if (kt < h.stiffness) {
-    const double ratio = kt * inv_old;
-    f *= ratio;
-    stiffness_loss = 0.5 * before2 * (1.0 - ratio) * inv_old;
-  } else {
-    stiffness_loss = 0.5 * before2 * (inv_old - 1.0 / kt);
-  }
-  return f;
+  const double rotate = after2 > 0.0 ? std::sqrt(before2 / (after2 > 0.0 ? after2 : 1.0)) : 1.0;
+  f *= rotate;
+  const double inv_old = 1.0 / (carries ? h.stiffness : 1.0);  // one division for the ratio and the loss
+  const bool softer = kt < h.stiffness;
+  const double ratio = kt * inv_old;
+  f *= softer ? ratio : 1.0;
+  const double loss = softer ? 0.5 * before2 * (1.0 - ratio) * inv_old : 0.5 * before2 * (inv_old - 1.0 / kt);
+  stiffness_loss = carries ? loss : 0.0;
+  return select(carries, f, Vec3{});
 }
 
 }  // namespace mindlin

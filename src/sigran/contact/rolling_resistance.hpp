@@ -16,15 +16,17 @@ struct Result {
   double dissipated = 0.0;  // J over this step
 };
 
-inline Result resistance(double mu_r, double elastic_normal_force, const Vec3& w_rel, double inertia_eff,
-                         double dt) {
+// Without branches (see carried_spring_force): no torque without mu_r or without relative spin.
+[[gnu::always_inline]] inline Result resistance(double mu_r, double elastic_normal_force, const Vec3& w_rel,
+                                               double inertia_eff, double dt) {
   Result r;
   const double w2 = norm2(w_rel);
-  if (mu_r <= 0.0 || w2 == 0.0) return r;
+  const bool active = mu_r > 0.0 && w2 != 0.0;
   const double w = std::sqrt(w2);
   const double magnitude = std::min(mu_r * elastic_normal_force, inertia_eff * w / dt);  // not fmin: a libm call
-  r.torque_on_i = (-magnitude / w) * w_rel;
-  r.dissipated = magnitude * w * dt;
+  const Vec3 torque = (-magnitude / (active ? w : 1.0)) * w_rel;
+  r.torque_on_i = select(active, torque, Vec3{});
+  r.dissipated = active ? magnitude * w * dt : 0.0;
   return r;
 }
 

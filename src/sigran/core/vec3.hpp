@@ -27,6 +27,11 @@ constexpr double dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.
 constexpr Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
+// a where take_a, else b, component by component: a ternary on whole structs leaves them in memory and
+// keeps a loop from vectorising.
+constexpr Vec3 select(bool take_a, const Vec3& a, const Vec3& b) {
+  return {take_a ? a.x : b.x, take_a ? a.y : b.y, take_a ? a.z : b.z};
+}
 constexpr double norm2(const Vec3& a) { return dot(a, a); }
 inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 

@@ -66,24 +66,23 @@ MicroFrame capture_frame(const Simulation& sim, const FrameBaseline& base, const
     }
   }
 
-  const PairList& list = sim.neighbors().pairs;
-  for (std::size_t i = 0; i + 1 < list.offsets.size(); ++i)
-    for (std::int32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
-      const std::int32_t j = list.neighbors[k];
+  for (const auto& segment : sim.neighbors().contacts.segments)
+    for (const PairContact& pc : segment) {
+      const std::int32_t i = pc.i, j = pc.j;
       const Vec3 d = sim.domain.minimum_image(p.position[i] - p.position[j]);
       const double dist = norm(d);
       const double overlap = p.radius[i] + p.radius[j] - dist;
       if (overlap <= 0.0) continue;
       ContactRecord c;
-      c.i = static_cast<std::int32_t>(i);
+      c.i = i;
       c.j = j;
       c.normal = (1.0 / dist) * d;
       c.point_i = p.position[i];
       c.point_j = p.position[i] - d;  // the image of j next to i, so that the line is a real chord
       fill_forces(c, sim.pairs(p.material[i], p.material[j]), p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]),
-                  overlap, list.history[k]);
+                  overlap, pc.history);
       f.contacts.push_back(c);
-      ++f.coordination[i];
+      ++f.coordination[static_cast<std::size_t>(i)];
       ++f.coordination[static_cast<std::size_t>(j)];
     }
   const auto& wall_lists = sim.neighbors().walls;

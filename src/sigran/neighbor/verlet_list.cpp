@@ -158,23 +158,6 @@ void NeighborList::build(const Particles& p, const Domain& domain, const std::ve
   next_.neighbors.clear();
   for (const auto& rows : thread_rows_)
     next_.neighbors.insert(next_.neighbors.end(), rows.begin(), rows.end());
-  next_.history.resize(next_.neighbors.size());
-
-  // Carry history row by row. Particles appended since the last build (a new layer) have no row yet:
-  // the rows of the earlier ones still hold their contacts (appended indices are larger, and rows are
-  // sorted, so carry_row simply finds no match for them).
-  const int32_t previous = pairs.offsets.empty() ? 0 : static_cast<int32_t>(pairs.offsets.size()) - 1;
-#pragma omp parallel for schedule(static)
-  for (int32_t i = 0; i < n; ++i) {
-    const int32_t b0 = next_.offsets[i], b1 = next_.offsets[i + 1];
-    if (i >= previous) {
-      std::fill(next_.history.begin() + b0, next_.history.begin() + b1, TangentialHistory{});
-      continue;
-    }
-    const int32_t a0 = pairs.offsets[i], a1 = pairs.offsets[i + 1];
-    carry_row<void>(pairs.history.data() + a0, pairs.neighbors.data() + a0, a1 - a0,
-                    next_.history.data() + b0, next_.neighbors.data() + b0, b1 - b0);
-  }
   std::swap(pairs, next_);
 
   // Walls.
@@ -205,34 +188,32 @@ void NeighborList::renumber(const std::vector<int32_t>& new_of_old) {
       ++next_.offsets[std::min(new_of_old[i], new_of_old[pairs.neighbors[k]]) + 1];
   for (int32_t i = 0; i < n; ++i) next_.offsets[i + 1] += next_.offsets[i];
   next_.neighbors.resize(pairs.neighbors.size());
-  next_.history.resize(pairs.history.size());
   {
     std::vector<int32_t> fill(next_.offsets.begin(), next_.offsets.end() - 1);
     for (int32_t i = 0; i < n; ++i)
       for (int32_t k = pairs.offsets[i]; k < pairs.offsets[i + 1]; ++k) {
-        int32_t a = new_of_old[i], b = new_of_old[pairs.neighbors[k]];
-        TangentialHistory h = pairs.history[k];
-        if (a > b) {
-          std::swap(a, b);
-          h.spring_force = -h.spring_force;
-          h.damping_force = -h.damping_force;
-        }
-        next_.neighbors[fill[a]] = b;
-        next_.history[fill[a]++] = h;
+        const int32_t a = new_of_old[i], b = new_of_old[pairs.neighbors[k]];
+        next_.neighbors[fill[std::min(a, b)]++] = std::max(a, b);
       }
   }
-  std::vector<std::pair<int32_t, TangentialHistory>> row;
-  for (int32_t i = 0; i < n; ++i) {
-    const int32_t b0 = next_.offsets[i], b1 = next_.offsets[i + 1];
-    row.clear();
-    for (int32_t k = b0; k < b1; ++k) row.emplace_back(next_.neighbors[k], next_.history[k]);
-    std::sort(row.begin(), row.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-    for (int32_t k = b0; k < b1; ++k) {
-      next_.neighbors[k] = row[k - b0].first;
-      next_.history[k] = row[k - b0].second;
+  for (int32_t i = 0; i < n; ++i)
+    std::sort(next_.neighbors.begin() + next_.offsets[i], next_.neighbors.begin() + next_.offsets[i + 1]);
+  std::swap(pairs, next_);
+  // Contacts: renumbered, flipped where the order flips, sorted again.
+  std::vector<PairContact> all = contacts.gathered();
+  for (PairContact& c : all) {
+    c.i = new_of_old[c.i];
+    c.j = new_of_old[c.j];
+    if (c.i > c.j) {
+      std::swap(c.i, c.j);
+      c.history.spring_force = -c.history.spring_force;
+      c.history.damping_force = -c.history.damping_force;
     }
   }
-  std::swap(pairs, next_);
+  std::sort(all.begin(), all.end(),
+            [](const PairContact& x, const PairContact& y) { return x.i < y.i || (x.i == y.i && x.j < y.j); });
+  contacts.assign(all, {0, n});
+  std::vector<std::pair<int32_t, TangentialHistory>> row;
   // Walls: the same particles, renumbered and re-sorted with their history.
   for (WallList& w : walls) {
     row.clear();
@@ -249,6 +230,46 @@ void NeighborList::renumber(const std::vector<int32_t>& new_of_old) {
   std::vector<int32_t> cells(cell_of_.size());
   for (std::size_t i = 0; i < cell_of_.size(); ++i) cells[new_of_old[i]] = cell_of_[i];
   cell_of_.swap(cells);
+}
+
+std::size_t PairContacts::size() const {
+  std::size_t count = 0;
+  for (const auto& s : segments) count += s.size();
+  return count;
+}
+
+std::vector<PairContact> PairContacts::gathered() const {
+  std::vector<PairContact> all;
+  all.reserve(size());
+  for (const auto& s : segments) all.insert(all.end(), s.begin(), s.end());
+  return all;
+}
+
+void PairContacts::assign(const std::vector<PairContact>& all, const std::vector<int32_t>& segment_starts) {
+  if (segment_starts.size() < 2) throw std::logic_error("PairContacts::assign: at least one segment");
+  starts = segment_starts;
+  segments.resize(starts.size() - 1);
+  auto from = all.begin();
+  for (std::size_t s = 0; s < segments.size(); ++s) {
+    const int32_t end = starts[s + 1];
+    const bool last = s + 1 == segments.size();
+    const auto to = last ? all.end()
+                         : std::lower_bound(from, all.end(), end,
+                                            [](const PairContact& c, int32_t i) { return c.i < i; });
+    segments[s].assign(from, to);
+    from = to;
+  }
+}
+
+const TangentialHistory* PairContacts::find(int32_t i, int32_t j) const {
+  for (const auto& seg : segments) {
+    const auto it = std::lower_bound(seg.begin(), seg.end(), std::pair<int32_t, int32_t>{i, j},
+                                     [](const PairContact& c, const std::pair<int32_t, int32_t>& key) {
+                                       return c.i < key.first || (c.i == key.first && c.j < key.second);
+                                     });
+    if (it != seg.end() && it->i == i && it->j == j) return &it->history;
+  }
+  return nullptr;
 }
 
 std::vector<std::pair<int32_t, int32_t>> brute_force_pairs(const Particles& p, const Domain& domain,

@@ -1,7 +1,7 @@
 // Neighbour search: a cell grid sized by the largest pair cut-off feeds a half Verlet list (each pair
-// once, i < j) with a skin; rows are sorted by j so that the contact history, stored alongside the list
-// entries, is carried over a rebuild by a linear merge of old and new rows. Walls get the same treatment:
-// per wall, the sorted particles within the skin and their contact history.
+// once, i < j) with a skin; rows are sorted by j, so that a scan of the list meets the touching pairs in
+// the order of their contact history (PairContacts: kept by pair, not by list entry, so a rebuild leaves
+// it alone). Walls: per wall, the sorted particles within the skin, each with its contact history.
 //
 // Rebuild rule (checked by the caller): the list stays valid while every pair's approach since the build
 // is below the skin, i.e. 2 max|dx_i| < skin for particle pairs and max|dx_i| + max|dx_wall| < skin for
@@ -21,7 +21,28 @@ namespace sigran {
 struct PairList {
   std::vector<int32_t> offsets;    // size N + 1: row i is [offsets[i], offsets[i+1])
   std::vector<int32_t> neighbors;  // j > i, ascending within a row
-  std::vector<TangentialHistory> history;
+};
+
+// A pair that touched at the last force evaluation, with its contact history (forces act on i).
+struct PairContact {
+  int32_t i = 0, j = 0;  // i < j
+  TangentialHistory history;
+};
+
+// The contact history of the touching pairs, sorted by (i, j): memory scales with the contacts, not with
+// the listed pairs (about three per contact at the paper's skin), and a rebuild of the lists leaves it
+// alone. Kept in segments of consecutive i, one per force block, so that each thread rewrites its own
+// segment at every step (Simulation::pair_forces merges it with the pairs found touching).
+struct PairContacts {
+  std::vector<std::vector<PairContact>> segments;  // segment s: i in [starts[s], starts[s + 1])
+  std::vector<int32_t> starts;                     // segments.size() + 1 values
+
+  std::size_t size() const;
+  std::vector<PairContact> gathered() const;  // all, in order
+  // All contacts (sorted by (i, j)), split at the given segment starts (the last one: the end).
+  void assign(const std::vector<PairContact>& all, const std::vector<int32_t>& segment_starts);
+  // The history of pair (i, j), i < j; nullptr when it is not in contact.
+  const TangentialHistory* find(int32_t i, int32_t j) const;
 };
 
 struct WallList {
@@ -32,7 +53,7 @@ struct WallList {
 class NeighborList {
  public:
   // Rebuilds the pair and wall lists for cut-off R_i + R_j + skin (R_i + skin for walls), carrying
-  // the contact history of every pair that stays listed.
+  // the contact history of every wall contact that stays listed (the pairs' is in `contacts`).
   void build(const Particles& p, const Domain& domain, const std::vector<Wall>& walls, double skin);
 
   // Bins the particles into the build's grid (cells one largest cut-off wide) at their current
@@ -42,12 +63,13 @@ class NeighborList {
   const std::vector<int32_t>& bin_cells(const Particles& p, const Domain& domain, double skin);
 
   // Renumbers the particles: particle i becomes new_of_old[i] (a permutation of 0..n-1; the lists must
-  // be of the current particles, i.e. built since the last one was added). Rows are re-sorted and keep
-  // their contact history; a pair whose order flips keeps its contact with the signs of the stored
-  // forces flipped (they act on the row's particle).
+  // be of the current particles, i.e. built since the last one was added). Rows are re-sorted; every
+  // contact keeps its history, and one whose pair's order flips has the signs of its stored forces
+  // flipped (they act on the lower-numbered particle). The contacts come back as one segment.
   void renumber(const std::vector<int32_t>& new_of_old);
 
   PairList pairs;
+  PairContacts contacts;
   std::vector<WallList> walls;
   std::size_t builds = 0;
 
@@ -56,7 +78,7 @@ class NeighborList {
   void save(Writer& out) const {
     out.put(pairs.offsets);
     out.put(pairs.neighbors);
-    out.put(pairs.history);
+    out.put(contacts.gathered());
     out.template put<std::uint64_t>(walls.size());
     for (const WallList& w : walls) {
       out.put(w.particles);
@@ -68,7 +90,9 @@ class NeighborList {
   void load(Reader& in) {
     in.get(pairs.offsets);
     in.get(pairs.neighbors);
-    in.get(pairs.history);
+    std::vector<PairContact> all;
+    in.get(all);
+    contacts.assign(all, {0, pairs.offsets.empty() ? 0 : static_cast<int32_t>(pairs.offsets.size() - 1)});
     walls.resize(in.template get<std::uint64_t>());
     for (WallList& w : walls) {
       in.get(w.particles);

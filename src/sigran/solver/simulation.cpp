@@ -82,6 +82,7 @@ void Simulation::initialise() {
   // threads, so a later omp_set_num_threads() cannot leave a buffer stale or index past the end.
   if (!initialised_) team_ = max_threads();
   allocate_buffers();
+  find_particle_material();
   for (auto& w : walls) {
     if (w.motion == WallMotion::Controlled && !w.controller)
       throw std::invalid_argument("wall '" + w.name + "' is controlled but has no controller");
@@ -95,13 +96,13 @@ void Simulation::initialise() {
     // Again, after particles or walls were added: the forces are evaluated at an instant already
     // integrated, so the contact histories, the books and the energy baseline must not move (appended
     // particles and walls start at rest and out of contact, so the books stay consistent).
-    std::vector<TangentialHistory> pair_history = lists_.pairs.history;
+    const PairContacts pair_contacts = lists_.contacts;
     std::vector<std::vector<TangentialHistory>> wall_history;
     for (const WallList& wl : lists_.walls) wall_history.push_back(wl.history);
     const EnergyBooks books = books_;
     const std::vector<double> sliding = particles.dissipated_sliding, rolling = particles.dissipated_rolling;
     compute_forces();
-    lists_.pairs.history = std::move(pair_history);
+    lists_.contacts = pair_contacts;
     for (std::size_t w = 0; w < lists_.walls.size(); ++w)
       lists_.walls[w].history = std::move(wall_history[w]);
     books_ = books;
@@ -207,20 +208,14 @@ void Simulation::rebuild_lists() {
   for (std::size_t w = 0; w < walls.size(); ++w) wall_position_at_build_[w] = walls[w].center;
 }
 
-template <bool Periodic>
-void Simulation::pair_forces(ThreadBuffers& buf) {
+template <bool Periodic, bool OneMaterial>
+void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous) {
   const Particles& p = particles;
-  PairList& list = lists_.pairs;
+  const PairList& list = lists_.pairs;
   const double dt = time_step;
-  // Scalar sums kept in registers, written once: the buffers' scalars share cache lines with pointers.
-  double d_sliding = 0.0, d_rolling = 0.0, d_damping = 0.0;
-  std::size_t contacts = 0;
-  // Raw, non-aliasing pointers: through the std::vectors the compiler must assume that every store to a
-  // force may have changed a vector's own data pointer, and reloads about ten of them per contact.
-  Vec3* __restrict__ force = buf.force.data();
-  Vec3* __restrict__ torque = buf.torque.data();
-  double* __restrict__ sliding = buf.sliding.data();
-  double* __restrict__ rolling = buf.rolling.data();
+  double d_damping = 0.0;  // of contacts that open: the second half of their last damping work
+  // Raw, non-aliasing pointers: through the std::vectors the compiler must assume that every store may
+  // have changed a vector's own data pointer.
   const Vec3* __restrict__ position = p.position.data();
   const Vec3* __restrict__ velocity = p.velocity.data();
   const Vec3* __restrict__ spin = p.angular_velocity.data();
@@ -230,12 +225,61 @@ void Simulation::pair_forces(ThreadBuffers& buf) {
   const std::int32_t* __restrict__ material = p.material.data();
   const std::int32_t* __restrict__ offsets = list.offsets.data();
   const std::int32_t* __restrict__ neighbors = list.neighbors.data();
-  TangentialHistory* __restrict__ history = list.history.data();
   const Domain box = domain;
+  const int m0 = std::max(particle_material_, 0);
+  const PairConstants& one_material = pairs.constants(m0, m0);
+  ContactBatch& b = *buf.batch;
+  // The block's contacts of the last step, sorted by (i, j) as the scan meets the pairs: merged with the
+  // pairs found touching now. One that is not met again has opened.
+  std::size_t next_previous = 0;
+  auto close = [&](const PairContact& c) {
+    Vec3 d = position[c.i] - position[c.j];
+    if constexpr (Periodic) d = box.minimum_image(d);
+    const Vec3 nn = (1.0 / norm(d)) * d;
+    const Vec3 v_rel = velocity[c.i] - velocity[c.j] - cross(radius[c.i] * spin[c.i] + radius[c.j] * spin[c.j], nn);
+    TangentialHistory h = c.history;
+    d_damping += close_contact(h, v_rel, dt);
+  };
+  // The rest of a touching pair's input, gathered once the batch is full: the scan itself stays free of
+  // a data-dependent branch (about a third of the listed pairs touch, in no predictable order).
+  auto flush = [&] {
+    for (int c = 0; c < b.count; ++c) {
+      const std::int32_t i = b.first[c], j = b.second[c];
+      while (next_previous < previous.size() &&
+             (previous[next_previous].i < i || (previous[next_previous].i == i && previous[next_previous].j < j)))
+        close(previous[next_previous++]);
+      TangentialHistory h;
+      if (next_previous < previous.size() && previous[next_previous].i == i && previous[next_previous].j == j)
+        h = previous[next_previous++].history;
+      const Vec3 dv = velocity[i] - velocity[j];
+      const Vec3 s = b.ri[c] * spin[i] + b.rj[c] * spin[j];
+      const Vec3 dw = spin[i] - spin[j];
+      b.vx[c] = dv.x, b.vy[c] = dv.y, b.vz[c] = dv.z;
+      b.sx[c] = s.x, b.sy[c] = s.y, b.sz[c] = s.z;
+      b.wx[c] = dw.x, b.wy[c] = dw.y, b.wz[c] = dw.z;
+      b.inv_mass[c] = inv_mass[i] + inv_mass[j];
+      b.inv_inertia[c] = inv_inertia[i] + inv_inertia[j];
+      b.hfx[c] = h.spring_force.x, b.hfy[c] = h.spring_force.y, b.hfz[c] = h.spring_force.z;
+      b.hk[c] = h.stiffness;
+      b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
+      if constexpr (!OneMaterial) {
+        const PairConstants& pc = pairs.constants(material[i], material[j]);
+        b.kn[c] = pc.normal_stiffness_per_sqrt_r;
+        b.kt[c] = pc.tangential_stiffness_per_sqrt_r;
+        b.cn[c] = pc.normal_damping_per_sqrt_mk;
+        b.ct[c] = pc.tangential_damping_per_sqrt_mk;
+        b.mu_s[c] = pc.params.sliding_friction;
+        b.mu_r[c] = pc.params.rolling_friction;
+      }
+    }
+    evaluate_batch<OneMaterial>(b, one_material);
+    add_batch(buf);
+    b.count = 0;
+  };
+  int count = 0;
   for (std::int32_t i = static_cast<std::int32_t>(buf.first); i < static_cast<std::int32_t>(buf.last); ++i) {
     const Vec3 xi = position[i];
     const double ri = radius[i];
-    const int mi = material[i];
     const std::int32_t row_end = offsets[i + 1];
     for (std::int32_t k = offsets[i]; k < row_end; ++k) {
       const std::int32_t j = neighbors[k];
@@ -243,44 +287,101 @@ void Simulation::pair_forces(ThreadBuffers& buf) {
       if constexpr (Periodic) d = box.minimum_image(d);
       const double rj = radius[j];
       const double rsum = ri + rj;
-      const double dist2 = norm2(d);
-      TangentialHistory& h = history[k];
-      if (dist2 >= rsum * rsum) {
-        if (h.stiffness != 0.0) {  // opened this step
-          const Vec3 nn = (1.0 / std::sqrt(dist2)) * d;
-          const Vec3 v_rel = velocity[i] - velocity[j] - cross(ri * spin[i] + rj * spin[j], nn);
-          d_damping += close_contact(h, v_rel, dt);
-        }
-        continue;
+      const bool touching = norm2(d) < rsum * rsum;
+      // Written for every pair, kept (count advanced) only for a touching one.
+      b.first[count] = i;
+      b.second[count] = j;
+      b.dx[count] = d.x, b.dy[count] = d.y, b.dz[count] = d.z;
+      b.ri[count] = ri, b.rj[count] = rj;
+      count += touching ? 1 : 0;
+      if (count == ContactBatch::kCapacity) {
+        b.count = count;
+        flush();
+        count = 0;
       }
-      const double dist = std::sqrt(dist2);
-      ContactGeometry g;
-      g.normal = (1.0 / dist) * d;
-      g.overlap = rsum - dist;
-      g.v_rel = velocity[i] - velocity[j] - cross(ri * spin[i] + rj * spin[j], g.normal);
-      g.w_rel = spin[i] - spin[j];
-      g.r_eff = ri * rj / rsum;
-      g.m_eff = 1.0 / (inv_mass[i] + inv_mass[j]);
-      g.inertia_eff = 1.0 / (inv_inertia[i] + inv_inertia[j]);
-      const ContactForces c = contact_force(pairs.constants(mi, material[j]), g, h, dt);
-      force[i] += c.force;
-      force[j] -= c.force;
-      torque[i] += c.rolling_torque - ri * c.n_cross_ft;
-      torque[j] -= c.rolling_torque + rj * c.n_cross_ft;
-      sliding[i] += 0.5 * c.dissipated_sliding;
-      sliding[j] += 0.5 * c.dissipated_sliding;
-      rolling[i] += 0.5 * c.dissipated_rolling;
-      rolling[j] += 0.5 * c.dissipated_rolling;
-      d_sliding += c.dissipated_sliding;
-      d_rolling += c.dissipated_rolling;
-      d_damping += c.dissipated_damping;
-      ++contacts;
     }
+  }
+  b.count = count;
+  if (count > 0) flush();
+  while (next_previous < previous.size()) close(previous[next_previous++]);
+  buf.d_damping += d_damping;
+}
+
+template <bool OneMaterial>
+void Simulation::evaluate_batch(ContactBatch& b, const PairConstants& one_material) const {
+  const double dt = time_step;
+  const int count = b.count;
+  // The one material's constants as scalars: a struct copied inside the loop stops the vectoriser.
+  const double kn = one_material.normal_stiffness_per_sqrt_r, kt = one_material.tangential_stiffness_per_sqrt_r;
+  const double cn = one_material.normal_damping_per_sqrt_mk, ct = one_material.tangential_damping_per_sqrt_mk;
+  const double mu_s = one_material.params.sliding_friction, mu_r = one_material.params.rolling_friction;
+  for (int c = 0; c < count; ++c) {
+    PairConstants pc;
+    pc.normal_stiffness_per_sqrt_r = OneMaterial ? kn : b.kn[c];
+    pc.tangential_stiffness_per_sqrt_r = OneMaterial ? kt : b.kt[c];
+    pc.normal_damping_per_sqrt_mk = OneMaterial ? cn : b.cn[c];
+    pc.tangential_damping_per_sqrt_mk = OneMaterial ? ct : b.ct[c];
+    pc.params.sliding_friction = OneMaterial ? mu_s : b.mu_s[c];
+    pc.params.rolling_friction = OneMaterial ? mu_r : b.mu_r[c];
+    const Vec3 d{b.dx[c], b.dy[c], b.dz[c]};
+    const double rsum = b.ri[c] + b.rj[c];
+    const double dist = std::sqrt(norm2(d));
+    ContactGeometry g;
+    g.normal = (1.0 / dist) * d;
+    g.overlap = rsum - dist;
+    g.v_rel = Vec3{b.vx[c], b.vy[c], b.vz[c]} - cross(Vec3{b.sx[c], b.sy[c], b.sz[c]}, g.normal);
+    g.w_rel = {b.wx[c], b.wy[c], b.wz[c]};
+    g.r_eff = b.ri[c] * b.rj[c] / rsum;
+    g.m_eff = 1.0 / b.inv_mass[c];
+    g.inertia_eff = 1.0 / b.inv_inertia[c];
+    TangentialHistory h;
+    h.spring_force = {b.hfx[c], b.hfy[c], b.hfz[c]};
+    h.stiffness = b.hk[c];
+    h.damping_force = {b.hdx[c], b.hdy[c], b.hdz[c]};
+    const ContactForces out = contact_force(pc, g, h, dt);
+    b.hfx[c] = h.spring_force.x, b.hfy[c] = h.spring_force.y, b.hfz[c] = h.spring_force.z;
+    b.hk[c] = h.stiffness;
+    b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
+    b.fx[c] = out.force.x, b.fy[c] = out.force.y, b.fz[c] = out.force.z;
+    b.nx[c] = out.n_cross_ft.x, b.ny[c] = out.n_cross_ft.y, b.nz[c] = out.n_cross_ft.z;
+    b.tx[c] = out.rolling_torque.x, b.ty[c] = out.rolling_torque.y, b.tz[c] = out.rolling_torque.z;
+    b.e_sliding[c] = out.dissipated_sliding;
+    b.e_rolling[c] = out.dissipated_rolling;
+    b.e_damping[c] = out.dissipated_damping;
+  }
+}
+
+void Simulation::add_batch(ThreadBuffers& buf) {
+  const ContactBatch& b = *buf.batch;
+  Vec3* __restrict__ force = buf.force.data();
+  Vec3* __restrict__ torque = buf.torque.data();
+  double* __restrict__ sliding = buf.sliding.data();
+  double* __restrict__ rolling = buf.rolling.data();
+  std::vector<PairContact>& next = buf.contacts_now;
+  // Scalar sums kept in registers, written once: the buffers' scalars share cache lines with pointers.
+  double d_sliding = 0.0, d_rolling = 0.0, d_damping = 0.0;
+  for (int c = 0; c < b.count; ++c) {
+    const std::int32_t i = b.first[c], j = b.second[c];
+    next.push_back({i, j, {{b.hfx[c], b.hfy[c], b.hfz[c]}, b.hk[c], {b.hdx[c], b.hdy[c], b.hdz[c]}}});
+    const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
+    const Vec3 n_cross_ft{b.nx[c], b.ny[c], b.nz[c]};
+    const Vec3 roll{b.tx[c], b.ty[c], b.tz[c]};
+    force[i] += f;
+    force[j] -= f;
+    torque[i] += roll - b.ri[c] * n_cross_ft;
+    torque[j] -= roll + b.rj[c] * n_cross_ft;
+    sliding[i] += 0.5 * b.e_sliding[c];
+    sliding[j] += 0.5 * b.e_sliding[c];
+    rolling[i] += 0.5 * b.e_rolling[c];
+    rolling[j] += 0.5 * b.e_rolling[c];
+    d_sliding += b.e_sliding[c];
+    d_rolling += b.e_rolling[c];
+    d_damping += b.e_damping[c];
   }
   buf.d_sliding += d_sliding;
   buf.d_rolling += d_rolling;
   buf.d_damping += d_damping;
-  buf.contacts += contacts;
+  buf.contacts += static_cast<std::size_t>(b.count);
 }
 
 void Simulation::wall_forces(ThreadBuffers& buf) {
@@ -338,6 +439,16 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
 void Simulation::compute_forces() {
   const auto n = static_cast<std::int64_t>(particles.size());
   const bool periodic = domain.any_periodic();
+  // One segment of contacts per force block (below); split again when the blocks moved (particles
+  // added, a checkpoint or a renumbering read).
+  PairContacts& contacts = lists_.contacts;
+  bool split = contacts.starts.size() != static_cast<std::size_t>(team_) + 1;
+  for (int block = 0; !split && block <= team_; ++block) split = contacts.starts[block] != n * block / team_;
+  if (split) {
+    std::vector<std::int32_t> starts(team_ + 1);
+    for (int block = 0; block <= team_; ++block) starts[block] = static_cast<std::int32_t>(n * block / team_);
+    contacts.assign(contacts.gathered(), starts);
+  }
 #pragma omp parallel num_threads(team_)
   {
     // Each thread owns a contiguous block of particles, [first, last): it evaluates their pair rows
@@ -364,10 +475,15 @@ void Simulation::compute_forces() {
       std::fill(buf.wall_torque.begin(), buf.wall_torque.end(), Vec3{});
       buf.d_sliding = buf.d_rolling = buf.d_damping = 0.0;
       buf.contacts = 0;
+      // The block's contacts of the last step are read while this step's are written beside them.
+      std::vector<PairContact>& segment = lists_.contacts.segments[block];
+      buf.contacts_now.clear();
+      const bool one_material = particle_material_ >= 0;
       if (periodic)
-        pair_forces<true>(buf);
+        one_material ? pair_forces<true, true>(buf, segment) : pair_forces<true, false>(buf, segment);
       else
-        pair_forces<false>(buf);
+        one_material ? pair_forces<false, true>(buf, segment) : pair_forces<false, false>(buf, segment);
+      segment.swap(buf.contacts_now);
       wall_forces(buf);
     }
 #pragma omp barrier
@@ -430,16 +546,14 @@ EnergyState Simulation::energy_state() const {
     e.kinetic_translational += 0.5 * p.mass[i] * norm2(p.velocity[i]);
     e.kinetic_rotational += 0.5 / p.inv_inertia[i] * norm2(p.angular_velocity[i]);
   }
-  const PairList& list = lists_.pairs;
-  for (std::size_t i = 0; i + 1 < list.offsets.size(); ++i)
-    for (std::int32_t k = list.offsets[i]; k < list.offsets[i + 1]; ++k) {
-      const std::int32_t j = list.neighbors[k];
-      const double dist = norm(domain.minimum_image(p.position[i] - p.position[j]));
-      const double overlap = p.radius[i] + p.radius[j] - dist;
+  for (const auto& segment : lists_.contacts.segments)
+    for (const PairContact& c : segment) {
+      const double dist = norm(domain.minimum_image(p.position[c.i] - p.position[c.j]));
+      const double overlap = p.radius[c.i] + p.radius[c.j] - dist;
       if (overlap <= 0.0) continue;
-      const PairParams& pp = pairs(p.material[i], p.material[j]);
-      add_contact_energy(e, pp, p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]), overlap,
-                         list.history[k]);
+      const PairParams& pp = pairs(p.material[c.i], p.material[c.j]);
+      add_contact_energy(e, pp, p.radius[c.i] * p.radius[c.j] / (p.radius[c.i] + p.radius[c.j]), overlap,
+                         c.history);
     }
   for (std::size_t w = 0; w < walls.size() && w < lists_.walls.size(); ++w) {
     const WallList& wl = lists_.walls[w];
@@ -463,7 +577,9 @@ std::size_t Simulation::lost_particles() const {
 }
 
 namespace {
-constexpr std::uint64_t kSimulationTag = 0x53494752414e5331ull;  // "SIGRANS1": the layout below, version 1
+// "SIGRANS2": the layout below (2026-12-15: contact history per touching pair); "SIGRANS1" kept it per
+// listed pair.
+constexpr std::uint64_t kSimulationTag = 0x53494752414e5332ull;
 
 void put_wall(BinaryWriter& out, const Wall& w) {
   out.put(w.name);
@@ -573,13 +689,17 @@ void Simulation::load(BinaryReader& in) {
   automatic_time_step_ = in.get<std::uint8_t>() != 0;
   team_ = in.get<std::int32_t>();
   if (team_ < 1 || team_ > 4096) in.fail("bad thread count");
+  find_particle_material();
   if (in.get<std::uint64_t>() != kSimulationTag) in.fail("state does not end where it should");
   if (lists_.pairs.offsets.size() != (initialised_ ? n + 1 : lists_.pairs.offsets.size()) ||
       lists_.walls.size() != (initialised_ ? walls.size() : lists_.walls.size()))
     in.fail("neighbour lists do not match the particles and walls");
   // Everything the step indexes by particle, wall or material must fit, or a checkpoint of another build
   // (or a bug) would read out of bounds instead of being refused.
-  bool fits = lists_.pairs.history.size() == lists_.pairs.neighbors.size();
+  bool fits = true;
+  for (const auto& segment : lists_.contacts.segments)
+    for (const PairContact& c : segment)
+      fits = fits && c.i >= 0 && c.i < c.j && static_cast<std::size_t>(c.j) < n;
   for (const WallList& wl : lists_.walls) fits = fits && wl.history.size() == wl.particles.size();
   if (initialised_)
     fits = fits && position_at_build_.size() == n && wall_position_at_build_.size() == walls.size() &&
@@ -625,6 +745,12 @@ std::vector<std::int32_t> Simulation::sort_spatially() {
   permute(position_at_build_, old_of_new);
   lists_.renumber(new_of_old);
   return new_of_old;
+}
+
+void Simulation::find_particle_material() {
+  particle_material_ = particles.size() > 0 ? particles.material[0] : 0;
+  for (const std::int32_t m : particles.material)
+    if (m != particle_material_) particle_material_ = -1;
 }
 
 void Simulation::allocate_buffers() {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "sigran/core/domain.hpp"
@@ -84,6 +85,44 @@ class Simulation {
  private:
   // One per OpenMP thread, each on its own cache lines: a thread writes only its own buffer in the
   // contact loops (no atomics), and the fixed-order sum over buffers keeps runs bit-identical.
+  // A batch of touching pairs in structure-of-arrays form. The neighbour scan fills it; the contact law
+  // then runs over it as one loop that the compiler vectorises, so that the long square-root and division
+  // chains of many contacts overlap (one contact at a time, the law was bound by their latency: about
+  // 50 ns per contact); the results are added to the buffers in the scan's order afterwards.
+  struct ContactBatch {
+    static constexpr int kCapacity = 128;  // ~50 KB: stays in the level-2 cache between the three passes
+    int count = 0;
+    alignas(64) std::int32_t first[kCapacity], second[kCapacity];  // i < j
+    // Inputs: centre offset x_i - x_j (m), radii (m), v_i - v_j (m/s), R_i w_i + R_j w_j (m/s), w_i - w_j,
+    // 1/m_i + 1/m_j, 1/I_i + 1/I_j; the history (overwritten by the updated one).
+    alignas(64) double dx[kCapacity], dy[kCapacity], dz[kCapacity], ri[kCapacity], rj[kCapacity];
+    alignas(64) double vx[kCapacity], vy[kCapacity], vz[kCapacity];
+    alignas(64) double sx[kCapacity], sy[kCapacity], sz[kCapacity];
+    alignas(64) double wx[kCapacity], wy[kCapacity], wz[kCapacity];
+    alignas(64) double inv_mass[kCapacity], inv_inertia[kCapacity];
+    alignas(64) double hfx[kCapacity], hfy[kCapacity], hfz[kCapacity], hk[kCapacity];
+    alignas(64) double hdx[kCapacity], hdy[kCapacity], hdz[kCapacity];
+    // Pair constants, filled only when the particles are of more than one material.
+    alignas(64) double kn[kCapacity], kt[kCapacity], cn[kCapacity], ct[kCapacity], mu_s[kCapacity],
+        mu_r[kCapacity];
+    // Outputs: force on i (N), n x F_t (N), rolling torque on i (N m), dissipation this step (J).
+    alignas(64) double fx[kCapacity], fy[kCapacity], fz[kCapacity];
+    alignas(64) double nx[kCapacity], ny[kCapacity], nz[kCapacity];
+    alignas(64) double tx[kCapacity], ty[kCapacity], tz[kCapacity];
+    alignas(64) double e_sliding[kCapacity], e_rolling[kCapacity], e_damping[kCapacity];
+  };
+
+  // Owns a thread's batch; scratch only, so a copied simulation gets a fresh one of its own.
+  struct ScratchBatch {
+    std::unique_ptr<ContactBatch> batch = std::make_unique<ContactBatch>();
+    ScratchBatch() = default;
+    ScratchBatch(const ScratchBatch&) : ScratchBatch() {}
+    ScratchBatch& operator=(const ScratchBatch&) { return *this; }
+    ScratchBatch(ScratchBatch&&) noexcept = default;
+    ScratchBatch& operator=(ScratchBatch&&) noexcept = default;
+    ContactBatch& operator*() const { return *batch; }
+  };
+
   struct alignas(64) ThreadBuffers {
     std::vector<Vec3> force, torque;
     std::vector<double> sliding, rolling;
@@ -92,17 +131,23 @@ class Simulation {
     std::size_t contacts = 0;
     // This step: the thread's own particles [first, last) and the end of the range it writes.
     std::int64_t first = 0, last = 0, touched = 0;
+    ScratchBatch batch;
+    std::vector<PairContact> contacts_now;  // the block's contacts found this step (swapped into the lists)
   };
 
   void allocate_buffers();  // per-thread force buffers for team_ threads, n particles, the walls
-  void update_time_step();  // Rayleigh step of the particles; the automatic step follows it
+  void update_time_step();
+  void find_particle_material();  // sets particle_material_ (the batch then takes one set of constants)  // Rayleigh step of the particles; the automatic step follows it
   void kick_and_drift();
   void kick();
   bool lists_need_rebuild() const;
   void rebuild_lists();
   void compute_forces();
-  template <bool Periodic>
-  void pair_forces(ThreadBuffers& buf);
+  template <bool Periodic, bool OneMaterial>
+  void pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous);
+  template <bool OneMaterial>
+  void evaluate_batch(ContactBatch& b, const PairConstants& one_material) const;
+  void add_batch(ThreadBuffers& buf);
   void wall_forces(ThreadBuffers& buf);
   void update_walls();
 
@@ -120,6 +165,7 @@ class Simulation {
   std::size_t contacts_ = 0;
   bool initialised_ = false;
   bool automatic_time_step_ = false;
+  int particle_material_ = 0;  // the particles' one material; -1 when they have several
   int team_ = 1;  // OpenMP threads of the force and integration regions, fixed at the first initialise()
 };
 
