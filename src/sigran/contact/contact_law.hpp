@@ -83,7 +83,8 @@ struct ContactForces {
   out.sliding = sliding;
   // Work on this step's slip (F* - F_lim) / k_t by the force, trapezoidal between the carried and
   // the limited spring force: that is exactly the work the kick-drift-kick integrator does.
-  out.dissipated_sliding = sliding ? 0.5 * dot(carried + limited, spring - limited) / kt : 0.0;
+  // (1 / k_t: the division carried_spring_force makes too; the divider bounds a batch of contacts.)
+  out.dissipated_sliding = sliding ? 0.5 * dot(carried + limited, spring - limited) * (1.0 / kt) : 0.0;
   const double ct = c.tangential_damping_per_sqrt_mk * sqrt_mks;  // 2 beta_t sqrt(m* k_t)
   const Vec3 ft_damp = select(sliding, Vec3{}, -ct * vt);  // no damping on top of Coulomb
   const Vec3 ft = h.spring_force + ft_damp;

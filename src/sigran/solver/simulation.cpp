@@ -272,7 +272,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
         b.mu_r[c] = pc.params.rolling_friction;
       }
     }
-    evaluate_batch<OneMaterial>(b, one_material);
+    evaluate_batch<OneMaterial, false>(b, one_material);
     add_batch(buf);
     b.count = 0;
   };
@@ -307,7 +307,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
   buf.d_damping += d_damping;
 }
 
-template <bool OneMaterial>
+template <bool OneMaterial, bool Wall>
 void Simulation::evaluate_batch(ContactBatch& b, const PairConstants& one_material) const {
   const double dt = time_step;
   const int count = b.count;
@@ -324,16 +324,18 @@ void Simulation::evaluate_batch(ContactBatch& b, const PairConstants& one_materi
     pc.params.sliding_friction = OneMaterial ? mu_s : b.mu_s[c];
     pc.params.rolling_friction = OneMaterial ? mu_r : b.mu_r[c];
     const Vec3 d{b.dx[c], b.dy[c], b.dz[c]};
-    const double rsum = b.ri[c] + b.rj[c];
+    const double rsum = Wall ? b.ri[c] : b.ri[c] + b.rj[c];  // d: from the wall's nearest point
     const double dist = std::sqrt(norm2(d));
     ContactGeometry g;
     g.normal = (1.0 / dist) * d;
     g.overlap = rsum - dist;
     g.v_rel = Vec3{b.vx[c], b.vy[c], b.vz[c]} - cross(Vec3{b.sx[c], b.sy[c], b.sz[c]}, g.normal);
     g.w_rel = {b.wx[c], b.wy[c], b.wz[c]};
-    g.r_eff = b.ri[c] * b.rj[c] / rsum;
-    g.m_eff = 1.0 / b.inv_mass[c];
-    g.inertia_eff = 1.0 / b.inv_inertia[c];
+    g.r_eff = Wall ? b.ri[c] : b.ri[c] * b.rj[c] / rsum;
+    // m* = 1 / A and I* = 1 / B from one division (the divider bounds this loop): q = 1 / (A B).
+    const double q = 1.0 / (b.inv_mass[c] * b.inv_inertia[c]);
+    g.m_eff = b.inv_inertia[c] * q;
+    g.inertia_eff = b.inv_mass[c] * q;
     TangentialHistory h;
     h.spring_force = {b.hfx[c], b.hfy[c], b.hfz[c]};
     h.stiffness = b.hk[c];
@@ -384,9 +386,12 @@ void Simulation::add_batch(ThreadBuffers& buf) {
   buf.contacts += static_cast<std::size_t>(b.count);
 }
 
+template <bool OneMaterial>
 void Simulation::wall_forces(ThreadBuffers& buf) {
   const Particles& p = particles;
   const double dt = time_step;
+  ContactBatch& b = *buf.batch;
+  const int m0 = std::max(particle_material_, 0);
   for (std::size_t w = 0; w < walls.size(); ++w) {
     const Wall& wall = walls[w];
     WallList& list = lists_.walls[w];
@@ -397,43 +402,117 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
     const auto end = std::lower_bound(begin, list.particles.end(), static_cast<std::int32_t>(buf.last));
     const std::int64_t k0 = begin - list.particles.begin(), k1 = end - list.particles.begin();
     Vec3 wf, wt;
+    // The batch's results on the particles and, at the contact points, on the wall. `second` holds the
+    // wall list's entry, `rj` the distance from the wall to the centre.
+    auto flush = [&] {
+      evaluate_batch<OneMaterial, true>(b, pairs.constants(m0, wall.material));
+      for (int c = 0; c < b.count; ++c) {
+        const std::int32_t i = b.first[c];
+        TangentialHistory& h = list.history[b.second[c]];
+        h.spring_force = {b.hfx[c], b.hfy[c], b.hfz[c]};
+        h.stiffness = b.hk[c];
+        h.damping_force = {b.hdx[c], b.hdy[c], b.hdz[c]};
+        const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
+        const Vec3 roll{b.tx[c], b.ty[c], b.tz[c]};
+        const double ri = b.ri[c];
+        buf.force[i] += f;
+        buf.torque[i] += roll - ri * Vec3{b.nx[c], b.ny[c], b.nz[c]};
+        buf.sliding[i] += b.e_sliding[c];
+        buf.rolling[i] += b.e_rolling[c];
+        buf.d_sliding += b.e_sliding[c];
+        buf.d_rolling += b.e_rolling[c];
+        buf.d_damping += b.e_damping[c];
+        // Reaction on the wall at the contact point x_i - R_i n (rj holds |d|).
+        const Vec3 point = p.position[i] - (ri / b.rj[c]) * Vec3{b.dx[c], b.dy[c], b.dz[c]};
+        wf -= f;
+        wt -= cross(point - wall.center, f) + roll;
+      }
+      buf.contacts += static_cast<std::size_t>(b.count);
+      b.count = 0;
+    };
+    b.count = 0;
     for (std::int64_t k = k0; k < k1; ++k) {
       const std::int32_t i = list.particles[k];
       TangentialHistory& h = list.history[k];
-      ContactGeometry g;
       const double ri = p.radius[i];
-      const bool near = wall_contact(wall, p.position[i], ri, 0.0, g.normal, g.overlap);
-      if (!near || g.overlap <= 0.0) {
+      Vec3 normal;
+      double overlap = 0.0;
+      const bool near = wall_contact(wall, p.position[i], ri, 0.0, normal, overlap);
+      if (!near || overlap <= 0.0) {
         if (h.stiffness != 0.0) {  // opened this step
           if (!near)
-            wall_contact(wall, p.position[i], ri, std::numeric_limits<double>::max(), g.normal, g.overlap);
+            wall_contact(wall, p.position[i], ri, std::numeric_limits<double>::max(), normal, overlap);
           buf.d_damping += close_contact(
-              h, p.velocity[i] - wall.velocity - cross(ri * p.angular_velocity[i], g.normal), dt);
+              h, p.velocity[i] - wall.velocity - cross(ri * p.angular_velocity[i], normal), dt);
         }
         continue;
       }
-      g.v_rel = p.velocity[i] - wall.velocity - cross(ri * p.angular_velocity[i], g.normal);
-      g.w_rel = p.angular_velocity[i];
-      g.r_eff = ri;
-      g.m_eff = p.mass[i];
-      g.inertia_eff = 1.0 / p.inv_inertia[i];
-      const ContactForces c = contact_force(pairs.constants(p.material[i], wall.material), g, h, dt);
-      buf.force[i] += c.force;
-      buf.torque[i] += c.rolling_torque - ri * c.n_cross_ft;
-      buf.sliding[i] += c.dissipated_sliding;
-      buf.rolling[i] += c.dissipated_rolling;
-      buf.d_sliding += c.dissipated_sliding;
-      buf.d_rolling += c.dissipated_rolling;
-      buf.d_damping += c.dissipated_damping;
-      ++buf.contacts;
-      // Reaction on the wall at the contact point.
-      const Vec3 point = p.position[i] - ri * g.normal;
-      wf -= c.force;
-      wt -= cross(point - wall.center, c.force) + c.rolling_torque;
+      // The wall's nearest point to the centre; a centre inside the wall's solid (overlap >= R, pushed
+      // out through the nearest face) has none, and its normal from wall_contact is taken as it is.
+      const double dist = std::max(ri - overlap, 0.0);
+      if (dist == 0.0) {
+        wall_contact_inside(buf, wall, w, k, normal, overlap, wf, wt);
+        continue;
+      }
+      const int c = b.count++;
+      b.first[c] = i;
+      b.second[c] = static_cast<std::int32_t>(k);
+      b.dx[c] = dist * normal.x, b.dy[c] = dist * normal.y, b.dz[c] = dist * normal.z;
+      b.ri[c] = ri;
+      b.rj[c] = dist;
+      const Vec3 v = p.velocity[i] - wall.velocity;
+      const Vec3 s = ri * p.angular_velocity[i];
+      b.vx[c] = v.x, b.vy[c] = v.y, b.vz[c] = v.z;
+      b.sx[c] = s.x, b.sy[c] = s.y, b.sz[c] = s.z;
+      b.wx[c] = p.angular_velocity[i].x, b.wy[c] = p.angular_velocity[i].y, b.wz[c] = p.angular_velocity[i].z;
+      b.inv_mass[c] = p.inv_mass[i];
+      b.inv_inertia[c] = p.inv_inertia[i];
+      b.hfx[c] = h.spring_force.x, b.hfy[c] = h.spring_force.y, b.hfz[c] = h.spring_force.z;
+      b.hk[c] = h.stiffness;
+      b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
+      if constexpr (!OneMaterial) {
+        const PairConstants& pc = pairs.constants(p.material[i], wall.material);
+        b.kn[c] = pc.normal_stiffness_per_sqrt_r;
+        b.kt[c] = pc.tangential_stiffness_per_sqrt_r;
+        b.cn[c] = pc.normal_damping_per_sqrt_mk;
+        b.ct[c] = pc.tangential_damping_per_sqrt_mk;
+        b.mu_s[c] = pc.params.sliding_friction;
+        b.mu_r[c] = pc.params.rolling_friction;
+      }
+      if (b.count == ContactBatch::kCapacity) flush();
     }
+    if (b.count > 0) flush();
     buf.wall_force[w] += wf;
     buf.wall_torque[w] += wt;
   }
+}
+
+void Simulation::wall_contact_inside(ThreadBuffers& buf, const Wall& wall, std::size_t w, std::int64_t k,
+                                     const Vec3& normal, double overlap, Vec3& wall_force, Vec3& wall_torque) {
+  const Particles& p = particles;
+  const std::int32_t i = lists_.walls[w].particles[k];
+  const double ri = p.radius[i];
+  ContactGeometry g;
+  g.normal = normal;
+  g.overlap = overlap;
+  g.v_rel = p.velocity[i] - wall.velocity - cross(ri * p.angular_velocity[i], g.normal);
+  g.w_rel = p.angular_velocity[i];
+  g.r_eff = ri;
+  g.m_eff = 1.0 / p.inv_mass[i];
+  g.inertia_eff = 1.0 / p.inv_inertia[i];
+  const ContactForces c =
+      contact_force(pairs.constants(p.material[i], wall.material), g, lists_.walls[w].history[k], time_step);
+  buf.force[i] += c.force;
+  buf.torque[i] += c.rolling_torque - ri * c.n_cross_ft;
+  buf.sliding[i] += c.dissipated_sliding;
+  buf.rolling[i] += c.dissipated_rolling;
+  buf.d_sliding += c.dissipated_sliding;
+  buf.d_rolling += c.dissipated_rolling;
+  buf.d_damping += c.dissipated_damping;
+  ++buf.contacts;
+  const Vec3 point = p.position[i] - ri * g.normal;
+  wall_force -= c.force;
+  wall_torque -= cross(point - wall.center, c.force) + c.rolling_torque;
 }
 
 void Simulation::compute_forces() {
@@ -484,7 +563,7 @@ void Simulation::compute_forces() {
       else
         one_material ? pair_forces<false, true>(buf, segment) : pair_forces<false, false>(buf, segment);
       segment.swap(buf.contacts_now);
-      wall_forces(buf);
+      one_material ? wall_forces<true>(buf) : wall_forces<false>(buf);
     }
 #pragma omp barrier
     Particles& p = particles;

@@ -145,10 +145,15 @@ class Simulation {
   void compute_forces();
   template <bool Periodic, bool OneMaterial>
   void pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous);
-  template <bool OneMaterial>
+  // Wall: contacts of particle i (first) with a wall, d from the wall's nearest point to the centre.
+  template <bool OneMaterial, bool Wall>
   void evaluate_batch(ContactBatch& b, const PairConstants& one_material) const;
   void add_batch(ThreadBuffers& buf);
+  template <bool OneMaterial>
   void wall_forces(ThreadBuffers& buf);
+  // A particle whose centre is inside a wall's solid (no nearest point; normal from the nearest face).
+  void wall_contact_inside(ThreadBuffers& buf, const Wall& wall, std::size_t w, std::int64_t k, const Vec3& normal,
+                           double overlap, Vec3& wall_force, Vec3& wall_torque);
   void update_walls();
 
   NeighborList lists_;
