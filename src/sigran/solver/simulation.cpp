@@ -144,8 +144,7 @@ void Simulation::step() {
     w.displacement += dx;
   }
   if (lists_need_rebuild()) rebuild_lists();
-  compute_forces();
-  kick();
+  compute_forces(true);  // and the closing half kick, in the same pass over the particles
   update_walls();
   time_ += time_step;
   ++step_count_;
@@ -156,8 +155,10 @@ void Simulation::kick_and_drift() {
   const double dt = time_step, half = 0.5 * time_step;
   Particles& p = particles;
   const Vec3 g = gravity;
+  const Vec3* __restrict__ at_build = position_at_build_.data();
   for (auto& b : buffers_) b.gravity_power = 0.0;  // a region given fewer threads leaves some unwritten
-#pragma omp parallel num_threads(team_)
+  double moved2 = 0.0;
+#pragma omp parallel num_threads(team_) reduction(max : moved2)
   {
     double power = 0.0;
 #pragma omp for schedule(static)
@@ -167,35 +168,22 @@ void Simulation::kick_and_drift() {
       p.position[i] += dt * p.velocity[i];
       p.rotation[i] += dt * p.angular_velocity[i];
       power += p.mass[i] * dot(g, p.velocity[i]);
+      // The list's rebuild test in the same pass: the largest displacement since the last build.
+      moved2 = std::max(moved2, norm2(p.position[i] - at_build[i]));
     }
     buffers_[thread_id()].gravity_power = power;
   }
   double power = 0.0;
   for (const auto& b : buffers_) power += b.gravity_power;
   books_.gravity_work += power * dt;
-}
-
-void Simulation::kick() {
-  const auto n = static_cast<std::int64_t>(particles.size());
-  const double half = 0.5 * time_step;
-  Particles& p = particles;
-#pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) {
-    p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
-    p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
-  }
+  max_moved_since_build_ = std::sqrt(moved2);
 }
 
 bool Simulation::lists_need_rebuild() const {
-  const auto n = static_cast<std::int64_t>(particles.size());
-  double max2 = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : max2)
-  for (std::int64_t i = 0; i < n; ++i)
-    max2 = std::max(max2, norm2(particles.position[i] - position_at_build_[i]));
   double wall_max = 0.0;
   for (std::size_t w = 0; w < walls.size(); ++w)
     wall_max = std::max(wall_max, norm(walls[w].center - wall_position_at_build_[w]));
-  const double particle_max = std::sqrt(max2);
+  const double particle_max = max_moved_since_build_;
   return 2.0 * particle_max >= skin || particle_max + wall_max >= skin;
 }
 
@@ -515,7 +503,7 @@ void Simulation::wall_contact_inside(ThreadBuffers& buf, const Wall& wall, std::
   wall_torque -= cross(point - wall.center, c.force) + c.rolling_torque;
 }
 
-void Simulation::compute_forces() {
+void Simulation::compute_forces(bool kick_after) {
   const auto n = static_cast<std::int64_t>(particles.size());
   const bool periodic = domain.any_periodic();
   // One segment of contacts per force block (below); split again when the blocks moved (particles
@@ -568,6 +556,7 @@ void Simulation::compute_forces() {
 #pragma omp barrier
     Particles& p = particles;
     const Vec3 g = gravity;
+    const double half = 0.5 * time_step;
 #pragma omp for schedule(static)
     for (std::int64_t i = 0; i < n; ++i) {
       Vec3 f = p.mass[i] * g, t;
@@ -583,6 +572,10 @@ void Simulation::compute_forces() {
       p.torque[i] = t;
       p.dissipated_sliding[i] += ds;
       p.dissipated_rolling[i] += dr;
+      if (kick_after) {
+        p.velocity[i] += (half * p.inv_mass[i]) * f;
+        p.angular_velocity[i] += (half * p.inv_inertia[i]) * t;
+      }
     }
   }
   contacts_ = 0;

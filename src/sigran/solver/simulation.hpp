@@ -138,11 +138,11 @@ class Simulation {
   void allocate_buffers();  // per-thread force buffers for team_ threads, n particles, the walls
   void update_time_step();
   void find_particle_material();  // sets particle_material_ (the batch then takes one set of constants)  // Rayleigh step of the particles; the automatic step follows it
-  void kick_and_drift();
-  void kick();
+  void kick_and_drift();  // also measures the largest displacement since the lists were built
   bool lists_need_rebuild() const;
   void rebuild_lists();
-  void compute_forces();
+  // kick_after: the step's closing half kick, v += dt/2 F/m, fused into the pass that sums the buffers.
+  void compute_forces(bool kick_after = false);
   template <bool Periodic, bool OneMaterial>
   void pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous);
   // Wall: contacts of particle i (first) with a wall, d from the wall's nearest point to the centre.
@@ -159,6 +159,7 @@ class Simulation {
   NeighborList lists_;
   std::vector<ThreadBuffers> buffers_;
   std::vector<Vec3> position_at_build_;
+  double max_moved_since_build_ = 0.0;  // m, measured by kick_and_drift
   std::vector<Vec3> wall_position_at_build_;
   std::vector<Vec3> wall_force_previous_;
   EnergyBooks books_;
