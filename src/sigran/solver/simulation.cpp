@@ -109,6 +109,7 @@ void Simulation::initialise() {
     particles.dissipated_sliding = sliding;
     particles.dissipated_rolling = rolling;
   }
+  balance_blocks();  // again, now that the contacts are known (the build had only the lists)
   wall_force_previous_.resize(walls.size());
   for (std::size_t w = 0; w < walls.size(); ++w) wall_force_previous_[w] = -walls[w].force_from_particles;
   initialised_ = true;
@@ -190,6 +191,7 @@ bool Simulation::lists_need_rebuild() const {
 void Simulation::rebuild_lists() {
   for (auto& x : particles.position) x = domain.wrap(x);
   lists_.build(particles, domain, walls, skin);
+  balance_blocks();
   ++list_builds_;
   position_at_build_ = particles.position;
   wall_position_at_build_.resize(walls.size());
@@ -508,14 +510,9 @@ void Simulation::compute_forces(bool kick_after) {
   const bool periodic = domain.any_periodic();
   // One segment of contacts per force block (below); split again when the blocks moved (particles
   // added, a checkpoint or a renumbering read).
+  if (block_start_.size() != static_cast<std::size_t>(team_) + 1 || block_start_.back() != n) balance_blocks();
   PairContacts& contacts = lists_.contacts;
-  bool split = contacts.starts.size() != static_cast<std::size_t>(team_) + 1;
-  for (int block = 0; !split && block <= team_; ++block) split = contacts.starts[block] != n * block / team_;
-  if (split) {
-    std::vector<std::int32_t> starts(team_ + 1);
-    for (int block = 0; block <= team_; ++block) starts[block] = static_cast<std::int32_t>(n * block / team_);
-    contacts.assign(contacts.gathered(), starts);
-  }
+  if (contacts.starts != block_start_) contacts.assign(contacts.gathered(), block_start_);
 #pragma omp parallel num_threads(team_)
   {
     // Each thread owns a contiguous block of particles, [first, last): it evaluates their pair rows
@@ -526,8 +523,8 @@ void Simulation::compute_forces(bool kick_after) {
     // given fewer threads than the team (nested, OMP_DYNAMIC) still evaluates every particle.
     for (int block = thread_id(); block < team_; block += threads_here()) {
       ThreadBuffers& buf = buffers_[block];
-      buf.first = n * block / team_;
-      buf.last = n * (block + 1) / team_;
+      buf.first = block_start_[block];
+      buf.last = block_start_[block + 1];
       buf.touched = buf.last;
       const std::int32_t* offsets = lists_.pairs.offsets.data();
       const std::int32_t* neighbors = lists_.pairs.neighbors.data();
@@ -705,6 +702,7 @@ void Simulation::save(BinaryWriter& out) const {
   for (double x : {time_step, time_step_fraction, skin, time_, rayleigh_dt_}) out.put(x);
   lists_.save(out);
   out.put(position_at_build_);
+  out.put(block_start_);
   out.put(wall_position_at_build_);
   out.put(wall_force_previous_);
   out.put(books_);
@@ -750,6 +748,7 @@ void Simulation::load(BinaryReader& in) {
   for (double* x : {&time_step, &time_step_fraction, &skin, &time_, &rayleigh_dt_}) in.get(*x);
   lists_.load(in);
   in.get(position_at_build_);
+  in.get(block_start_);
   in.get(wall_position_at_build_);
   in.get(wall_force_previous_);
   in.get(books_);
@@ -779,6 +778,8 @@ void Simulation::load(BinaryReader& in) {
            (lists_.pairs.offsets.empty() ||
             static_cast<std::size_t>(lists_.pairs.offsets.back()) == lists_.pairs.neighbors.size());
   for (std::int32_t j : lists_.pairs.neighbors) fits = fits && j >= 0 && static_cast<std::size_t>(j) < n;
+  for (std::size_t b = 0; b < block_start_.size(); ++b)
+    fits = fits && block_start_[b] >= (b == 0 ? 0 : block_start_[b - 1]) && static_cast<std::size_t>(block_start_[b]) <= n;
   for (std::int32_t m : p.material) fits = fits && m >= 0 && m < pairs.count();
   for (const Wall& w : walls) fits = fits && w.material >= 0 && w.material < pairs.count();
   if (!fits) in.fail("inconsistent state (lists, walls or materials out of range)");
@@ -816,7 +817,42 @@ std::vector<std::int32_t> Simulation::sort_spatially() {
   permute(p.material, old_of_new);
   permute(position_at_build_, old_of_new);
   lists_.renumber(new_of_old);
+  balance_blocks();
   return new_of_old;
+}
+
+void Simulation::balance_blocks() {
+  const auto n = static_cast<std::int64_t>(particles.size());
+  block_start_.assign(static_cast<std::size_t>(team_) + 1, 0);
+  block_start_[team_] = static_cast<std::int32_t>(n);
+  if (team_ == 1 || n == 0) return;
+  // Work of particle i's block entry: its listed pairs, kContactCost per contact it had at the last
+  // evaluation (a touching pair costs the gather, the contact law and the sums besides its scan: about
+  // eight scans, perf), and one for the particle. A settled bed has most contacts near its floor (the
+  // 100 000-bead bed: 95 % in the lower half), so blocks of equal particle counts leave a thread waiting.
+  constexpr double kContactCost = 8.0;
+  const std::vector<std::int32_t>& offsets = lists_.pairs.offsets;
+  const double total = static_cast<double>(n) + static_cast<double>(offsets.back()) +
+                       kContactCost * static_cast<double>(lists_.contacts.size());
+  std::size_t segment = 0, next = 0;
+  double done = 0.0;
+  int block = 1;
+  for (std::int64_t i = 0; i < n && block < team_; ++i) {
+    double cost = 1.0 + (offsets[i + 1] - offsets[i]);
+    const auto& segments = lists_.contacts.segments;
+    while (segment < segments.size()) {
+      if (next == segments[segment].size()) {
+        ++segment, next = 0;
+        continue;
+      }
+      if (segments[segment][next].i != i) break;
+      cost += kContactCost;
+      ++next;
+    }
+    done += cost;
+    while (block < team_ && done >= total * block / team_) block_start_[block++] = static_cast<std::int32_t>(i + 1);
+  }
+  for (; block < team_; ++block) block_start_[block] = static_cast<std::int32_t>(n);
 }
 
 void Simulation::find_particle_material() {

@@ -137,7 +137,10 @@ class Simulation {
 
   void allocate_buffers();  // per-thread force buffers for team_ threads, n particles, the walls
   void update_time_step();
-  void find_particle_material();  // sets particle_material_ (the batch then takes one set of constants)  // Rayleigh step of the particles; the automatic step follows it
+  void find_particle_material();
+  // Block bounds of the force evaluation (one block per thread), balanced by the work of the particles'
+  // listed pairs and contacts; recomputed at every list build (checkpointed: they fix the order of sums).
+  void balance_blocks();  // sets particle_material_ (the batch then takes one set of constants)  // Rayleigh step of the particles; the automatic step follows it
   void kick_and_drift();  // also measures the largest displacement since the lists were built
   bool lists_need_rebuild() const;
   void rebuild_lists();
@@ -160,6 +163,7 @@ class Simulation {
   std::vector<ThreadBuffers> buffers_;
   std::vector<Vec3> position_at_build_;
   double max_moved_since_build_ = 0.0;  // m, measured by kick_and_drift
+  std::vector<std::int32_t> block_start_;  // team_ + 1 values: block b is [block_start_[b], block_start_[b+1])
   std::vector<Vec3> wall_position_at_build_;
   std::vector<Vec3> wall_force_previous_;
   EnergyBooks books_;
