@@ -65,6 +65,7 @@ int main(int argc, char** argv) {
   std::size_t count = 20000;
   std::string out_path, bed_path, checkpoint_path, state_path;
   bool unsorted = false;
+  bool skin_list_only = false;
   double box_x = 0.055, box_y = 0.055, restitution = 0.16, rolling_friction = 5e-6;
   int threads = 1;
   long steps = 1000, warmup = 200;
@@ -97,6 +98,8 @@ int main(int argc, char** argv) {
                   "CSV of the final state (x,y,z,vx,vy,vz,wx,wy,wz per bead, 17 digits), to compare builds");
   run->add_flag("--unsorted", unsorted,
                 "keep the bed file's particle order (no spatial sort before the run)");
+  run->add_flag("--skin-list-only", skin_list_only,
+                "the force loop scans the skin list itself (no inner list), to measure what that buys");
 
   CLI::App* forces = app.add_subcommand("forces", "contact forces of the first force evaluation, as CSV");
   physics_options(forces);
@@ -152,6 +155,7 @@ int main(int argc, char** argv) {
     }
     bed = Bed{};  // the simulation holds the particles now: the file's copy would only add to the peak memory
     omp_set_num_threads(threads);
+    sim.inner_list = !skin_list_only;
     sim.initialise();
     // As a direct shear test does with its sample (and LIGGGHTS with its atoms): neighbours in space
     // become neighbours in memory. --unsorted keeps the bed file's order, to measure what that buys.

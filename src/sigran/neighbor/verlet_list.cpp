@@ -272,6 +272,34 @@ const TangentialHistory* PairContacts::find(int32_t i, int32_t j) const {
   return nullptr;
 }
 
+void filter_pairs(const PairList& outer, const Particles& p, const Domain& domain, double gap, PairList& out) {
+  const auto n = static_cast<int32_t>(outer.offsets.empty() ? 0 : outer.offsets.size() - 1);
+  const bool periodic = domain.any_periodic();
+  auto keep = [&](int32_t i, int32_t j) {
+    Vec3 d = p.position[i] - p.position[j];
+    if (periodic) d = domain.minimum_image(d);
+    const double reach = p.radius[i] + p.radius[j] + gap;
+    return norm2(d) < reach * reach;
+  };
+  out.offsets.resize(static_cast<std::size_t>(n) + 1);
+  out.offsets[0] = 0;
+  // Counted per row, summed, then written: two passes, no per-thread copies.
+#pragma omp parallel for schedule(static)
+  for (int32_t i = 0; i < n; ++i) {
+    int32_t count = 0;
+    for (int32_t k = outer.offsets[i]; k < outer.offsets[i + 1]; ++k) count += keep(i, outer.neighbors[k]) ? 1 : 0;
+    out.offsets[i + 1] = count;
+  }
+  for (int32_t i = 0; i < n; ++i) out.offsets[i + 1] += out.offsets[i];
+  out.neighbors.resize(static_cast<std::size_t>(out.offsets[n]));
+#pragma omp parallel for schedule(static)
+  for (int32_t i = 0; i < n; ++i) {
+    int32_t at = out.offsets[i];
+    for (int32_t k = outer.offsets[i]; k < outer.offsets[i + 1]; ++k)
+      if (keep(i, outer.neighbors[k])) out.neighbors[at++] = outer.neighbors[k];
+  }
+}
+
 std::vector<std::pair<int32_t, int32_t>> brute_force_pairs(const Particles& p, const Domain& domain,
                                                            double skin) {
   std::vector<std::pair<int32_t, int32_t>> out;

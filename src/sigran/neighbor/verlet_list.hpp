@@ -113,6 +113,12 @@ class NeighborList {
   WallList next_wall_;
 };
 
+// The pairs of `outer` whose gap (centre distance - R_i - R_j, minimum image) is below `gap` now, rows in
+// the same order: an inner list for the force loop that stays complete while every pair's approach since
+// this filtering is below `gap` (Simulation: while the particles move little, most listed pairs are far
+// from touching). Parallel over rows; `out` keeps its capacity.
+void filter_pairs(const PairList& outer, const Particles& p, const Domain& domain, double gap, PairList& out);
+
 // Reference O(N^2) search, for tests: every pair (i < j) with gap below `skin` (minimum image).
 std::vector<std::pair<int32_t, int32_t>> brute_force_pairs(const Particles& p, const Domain& domain,
                                                            double skin);

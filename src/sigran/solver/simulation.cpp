@@ -89,6 +89,7 @@ void Simulation::initialise() {
     w.n = cross(w.u, w.v);
   }
   rebuild_lists();
+  reset_forces();
   if (!initialised_) {
     compute_forces();
     initial_energy_ = energy_state();
@@ -145,6 +146,7 @@ void Simulation::step() {
     w.displacement += dx;
   }
   if (lists_need_rebuild()) rebuild_lists();
+  update_inner_list();
   compute_forces(true);  // and the closing half kick, in the same pass over the particles
   update_walls();
   time_ += time_step;
@@ -166,6 +168,8 @@ void Simulation::kick_and_drift() {
     for (std::int64_t i = 0; i < n; ++i) {
       p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
       p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
+      p.force[i] = p.mass[i] * g;  // the next evaluation adds the contacts onto gravity
+      p.torque[i] = {};
       p.position[i] += dt * p.velocity[i];
       p.rotation[i] += dt * p.angular_velocity[i];
       power += p.mass[i] * dot(g, p.velocity[i]);
@@ -188,7 +192,32 @@ bool Simulation::lists_need_rebuild() const {
   return 2.0 * particle_max >= skin || particle_max + wall_max >= skin;
 }
 
+void Simulation::reset_forces() {
+  const auto n = static_cast<std::int64_t>(particles.size());
+  Particles& p = particles;
+#pragma omp parallel for schedule(static) num_threads(team_)
+  for (std::int64_t i = 0; i < n; ++i) {
+    p.force[i] = p.mass[i] * gravity;
+    p.torque[i] = {};
+  }
+}
+
+void Simulation::update_inner_list() {
+  if (inner_valid_ && 2.0 * (max_moved_since_build_ + inner_moved_at_filter_) < inner_gap_) return;
+  inner_valid_ = false;
+  // The gap grows with the displacement already used up, so that a moving bed filters again only each
+  // time its largest displacement since the skin list's build has tripled (8 D1: valid up to D = 3 D1);
+  // once that reaches the skin, the skin list itself is scanned until its next build.
+  const double gap = std::max(inner_skin_fraction * skin, 8.0 * max_moved_since_build_);
+  if (!inner_list || !(gap < skin)) return;
+  filter_pairs(lists_.pairs, particles, domain, gap, inner_);
+  inner_gap_ = gap;
+  inner_moved_at_filter_ = max_moved_since_build_;
+  inner_valid_ = true;
+}
+
 void Simulation::rebuild_lists() {
+  inner_valid_ = false;
   for (auto& x : particles.position) x = domain.wrap(x);
   lists_.build(particles, domain, walls, skin);
   balance_blocks();
@@ -201,7 +230,7 @@ void Simulation::rebuild_lists() {
 template <bool Periodic, bool OneMaterial>
 void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous) {
   const Particles& p = particles;
-  const PairList& list = lists_.pairs;
+  const PairList& list = scanned_list();
   const double dt = time_step;
   double d_damping = 0.0;  // of contacts that open: the second half of their last damping work
   // Raw, non-aliasing pointers: through the std::vectors the compiler must assume that every store may
@@ -345,10 +374,17 @@ void Simulation::evaluate_batch(ContactBatch& b, const PairConstants& one_materi
 
 void Simulation::add_batch(ThreadBuffers& buf) {
   const ContactBatch& b = *buf.batch;
-  Vec3* __restrict__ force = buf.force.data();
-  Vec3* __restrict__ torque = buf.torque.data();
-  double* __restrict__ sliding = buf.sliding.data();
-  double* __restrict__ rolling = buf.rolling.data();
+  // The block's own particles directly, a partner above the block in the buffer (compute_forces).
+  Particles& p = particles;
+  Vec3* __restrict__ force = p.force.data();
+  Vec3* __restrict__ torque = p.torque.data();
+  double* __restrict__ sliding = p.dissipated_sliding.data();
+  double* __restrict__ rolling = p.dissipated_rolling.data();
+  Vec3* __restrict__ spill_force = buf.force.data();
+  Vec3* __restrict__ spill_torque = buf.torque.data();
+  double* __restrict__ spill_sliding = buf.sliding.data();
+  double* __restrict__ spill_rolling = buf.rolling.data();
+  const auto last = static_cast<std::int32_t>(buf.last);
   std::vector<PairContact>& next = buf.contacts_now;
   // Scalar sums kept in registers, written once: the buffers' scalars share cache lines with pointers.
   double d_sliding = 0.0, d_rolling = 0.0, d_damping = 0.0;
@@ -358,14 +394,15 @@ void Simulation::add_batch(ThreadBuffers& buf) {
     const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
     const Vec3 n_cross_ft{b.nx[c], b.ny[c], b.nz[c]};
     const Vec3 roll{b.tx[c], b.ty[c], b.tz[c]};
+    const bool own = j < last;  // a select, not a branch
     force[i] += f;
-    force[j] -= f;
+    (own ? force : spill_force)[j] -= f;
     torque[i] += roll - b.ri[c] * n_cross_ft;
-    torque[j] -= roll + b.rj[c] * n_cross_ft;
+    (own ? torque : spill_torque)[j] -= roll + b.rj[c] * n_cross_ft;
     sliding[i] += 0.5 * b.e_sliding[c];
-    sliding[j] += 0.5 * b.e_sliding[c];
+    (own ? sliding : spill_sliding)[j] += 0.5 * b.e_sliding[c];
     rolling[i] += 0.5 * b.e_rolling[c];
-    rolling[j] += 0.5 * b.e_rolling[c];
+    (own ? rolling : spill_rolling)[j] += 0.5 * b.e_rolling[c];
     d_sliding += b.e_sliding[c];
     d_rolling += b.e_rolling[c];
     d_damping += b.e_damping[c];
@@ -405,10 +442,10 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
         const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
         const Vec3 roll{b.tx[c], b.ty[c], b.tz[c]};
         const double ri = b.ri[c];
-        buf.force[i] += f;
-        buf.torque[i] += roll - ri * Vec3{b.nx[c], b.ny[c], b.nz[c]};
-        buf.sliding[i] += b.e_sliding[c];
-        buf.rolling[i] += b.e_rolling[c];
+        particles.force[i] += f;  // i is the block's own (compute_forces)
+        particles.torque[i] += roll - ri * Vec3{b.nx[c], b.ny[c], b.nz[c]};
+        particles.dissipated_sliding[i] += b.e_sliding[c];
+        particles.dissipated_rolling[i] += b.e_rolling[c];
         buf.d_sliding += b.e_sliding[c];
         buf.d_rolling += b.e_rolling[c];
         buf.d_damping += b.e_damping[c];
@@ -492,10 +529,10 @@ void Simulation::wall_contact_inside(ThreadBuffers& buf, const Wall& wall, std::
   g.inertia_eff = 1.0 / p.inv_inertia[i];
   const ContactForces c =
       contact_force(pairs.constants(p.material[i], wall.material), g, lists_.walls[w].history[k], time_step);
-  buf.force[i] += c.force;
-  buf.torque[i] += c.rolling_torque - ri * c.n_cross_ft;
-  buf.sliding[i] += c.dissipated_sliding;
-  buf.rolling[i] += c.dissipated_rolling;
+  particles.force[i] += c.force;
+  particles.torque[i] += c.rolling_torque - ri * c.n_cross_ft;
+  particles.dissipated_sliding[i] += c.dissipated_sliding;
+  particles.dissipated_rolling[i] += c.dissipated_rolling;
   buf.d_sliding += c.dissipated_sliding;
   buf.d_rolling += c.dissipated_rolling;
   buf.d_damping += c.dissipated_damping;
@@ -517,8 +554,10 @@ void Simulation::compute_forces(bool kick_after) {
   {
     // Each thread owns a contiguous block of particles, [first, last): it evaluates their pair rows
     // (partners j > i, mostly just above the block once the particles are sorted spatially) and their
-    // wall contacts, so it writes its buffer only in [first, touched). Only that range is cleared and
-    // reduced: with T threads each clears and the reduction reads about n / T entries per buffer, not n.
+    // wall contacts, and adds the results straight onto its own particles' force, torque and dissipation
+    // (kick_and_drift left the forces at m g); what falls on a partner above the block goes to the
+    // block's buffer in [last, touched), the only range of it cleared and read. No pass over all the
+    // particles' buffers: at 100 000 beads the step is bound by the bytes streamed per particle.
     // Blocks are per buffer (team_ of them); a thread takes every threads_here()-th, so that a region
     // given fewer threads than the team (nested, OMP_DYNAMIC) still evaluates every particle.
     for (int block = thread_id(); block < team_; block += threads_here()) {
@@ -526,15 +565,15 @@ void Simulation::compute_forces(bool kick_after) {
       buf.first = block_start_[block];
       buf.last = block_start_[block + 1];
       buf.touched = buf.last;
-      const std::int32_t* offsets = lists_.pairs.offsets.data();
-      const std::int32_t* neighbors = lists_.pairs.neighbors.data();
+      const std::int32_t* offsets = scanned_list().offsets.data();
+      const std::int32_t* neighbors = scanned_list().neighbors.data();
       for (std::int64_t i = buf.first; i < buf.last; ++i)
         if (offsets[i + 1] > offsets[i])
           buf.touched = std::max<std::int64_t>(buf.touched, neighbors[offsets[i + 1] - 1] + 1);
-      std::fill(buf.force.begin() + buf.first, buf.force.begin() + buf.touched, Vec3{});
-      std::fill(buf.torque.begin() + buf.first, buf.torque.begin() + buf.touched, Vec3{});
-      std::fill(buf.sliding.begin() + buf.first, buf.sliding.begin() + buf.touched, 0.0);
-      std::fill(buf.rolling.begin() + buf.first, buf.rolling.begin() + buf.touched, 0.0);
+      std::fill(buf.force.begin() + buf.last, buf.force.begin() + buf.touched, Vec3{});
+      std::fill(buf.torque.begin() + buf.last, buf.torque.begin() + buf.touched, Vec3{});
+      std::fill(buf.sliding.begin() + buf.last, buf.sliding.begin() + buf.touched, 0.0);
+      std::fill(buf.rolling.begin() + buf.last, buf.rolling.begin() + buf.touched, 0.0);
       std::fill(buf.wall_force.begin(), buf.wall_force.end(), Vec3{});
       std::fill(buf.wall_torque.begin(), buf.wall_torque.end(), Vec3{});
       buf.d_sliding = buf.d_rolling = buf.d_damping = 0.0;
@@ -551,28 +590,27 @@ void Simulation::compute_forces(bool kick_after) {
       one_material ? wall_forces<true>(buf) : wall_forces<false>(buf);
     }
 #pragma omp barrier
+    // Each block adds what the blocks below it left for its particles, in block order (so the sums are
+    // the same at every run with this team), then gives them the step's closing half kick.
     Particles& p = particles;
-    const Vec3 g = gravity;
     const double half = 0.5 * time_step;
-#pragma omp for schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) {
-      Vec3 f = p.mass[i] * g, t;
-      double ds = 0.0, dr = 0.0;
-      for (const auto& b : buffers_) {
-        if (i < b.first || i >= b.touched) continue;
-        f += b.force[i];
-        t += b.torque[i];
-        ds += b.sliding[i];
-        dr += b.rolling[i];
+    for (int block = thread_id(); block < team_; block += threads_here()) {
+      const std::int64_t first = block_start_[block], last = block_start_[block + 1];
+      for (int lower = 0; lower < block; ++lower) {
+        const ThreadBuffers& spill = buffers_[lower];
+        const std::int64_t end = std::min(last, spill.touched);
+        for (std::int64_t i = std::max(first, spill.last); i < end; ++i) {
+          p.force[i] += spill.force[i];
+          p.torque[i] += spill.torque[i];
+          p.dissipated_sliding[i] += spill.sliding[i];
+          p.dissipated_rolling[i] += spill.rolling[i];
+        }
       }
-      p.force[i] = f;
-      p.torque[i] = t;
-      p.dissipated_sliding[i] += ds;
-      p.dissipated_rolling[i] += dr;
-      if (kick_after) {
-        p.velocity[i] += (half * p.inv_mass[i]) * f;
-        p.angular_velocity[i] += (half * p.inv_inertia[i]) * t;
-      }
+      if (kick_after)
+        for (std::int64_t i = first; i < last; ++i) {
+          p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
+          p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
+        }
     }
   }
   contacts_ = 0;
@@ -749,6 +787,7 @@ void Simulation::load(BinaryReader& in) {
   lists_.load(in);
   in.get(position_at_build_);
   in.get(block_start_);
+  inner_valid_ = false;
   in.get(wall_position_at_build_);
   in.get(wall_force_previous_);
   in.get(books_);
@@ -817,6 +856,7 @@ std::vector<std::int32_t> Simulation::sort_spatially() {
   permute(p.material, old_of_new);
   permute(position_at_build_, old_of_new);
   lists_.renumber(new_of_old);
+  inner_valid_ = false;
   balance_blocks();
   return new_of_old;
 }

@@ -35,6 +35,12 @@ class Simulation {
   double time_step = 0;   // s; 0 = time_step_fraction * Rayleigh step
   double time_step_fraction = 0.2;
   double skin = 0;        // m, Verlet skin; 0 = 0.4 x smallest diameter (set in initialise())
+  // The force loop scans an inner list: the skin list's pairs within a smaller gap (inner_skin_fraction x
+  // skin at least), filtered again from it whenever the particles may have used that up (cheap: no grid;
+  // a dense bed at rest lists 4.8 pairs per bead in the skin, 2.9 within 10 um). The result is the same
+  // to the bit either way (the same touching pairs in the same order); false scans the skin list itself.
+  bool inner_list = true;
+  double inner_skin_fraction = 0.05;  // at least; more once the particles have moved (update_inner_list)
 
   // Checks the set-up, fixes the time step, builds the lists and computes the forces at t = 0.
   // Throws std::invalid_argument with a readable reason. May be called again after appending particles
@@ -163,6 +169,16 @@ class Simulation {
   std::vector<ThreadBuffers> buffers_;
   std::vector<Vec3> position_at_build_;
   double max_moved_since_build_ = 0.0;  // m, measured by kick_and_drift
+  // Inner list (scratch, not checkpointed: it changes no result). Valid while 2 (max_moved_since_build_ +
+  // inner_moved_at_filter_) < its gap: a pair's displacement since the filtering is at most its
+  // displacement since the skin list's build plus the largest one at the filtering.
+  PairList inner_;
+  bool inner_valid_ = false;
+  double inner_moved_at_filter_ = 0.0;  // m
+  double inner_gap_ = 0.0;              // m, the gap it was filtered with
+  const PairList& scanned_list() const { return inner_valid_ ? inner_ : lists_.pairs; }
+  void update_inner_list();
+  void reset_forces();  // F = m g, T = 0: what a force evaluation adds the contacts onto
   std::vector<std::int32_t> block_start_;  // team_ + 1 values: block b is [block_start_[b], block_start_[b+1])
   std::vector<Vec3> wall_position_at_build_;
   std::vector<Vec3> wall_force_previous_;
