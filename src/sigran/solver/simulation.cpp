@@ -396,13 +396,14 @@ void Simulation::add_batch(ThreadBuffers& buf) {
     const Vec3 roll{b.tx[c], b.ty[c], b.tz[c]};
     const bool own = j < last;  // a select, not a branch
     force[i] += f;
-    (own ? force : spill_force)[j] -= f;
+    const std::int32_t js = own ? j : j - last;  // the spill buffers start at the block's end
+    (own ? force : spill_force)[js] -= f;
     torque[i] += roll - b.ri[c] * n_cross_ft;
-    (own ? torque : spill_torque)[j] -= roll + b.rj[c] * n_cross_ft;
+    (own ? torque : spill_torque)[js] -= roll + b.rj[c] * n_cross_ft;
     sliding[i] += 0.5 * b.e_sliding[c];
-    (own ? sliding : spill_sliding)[j] += 0.5 * b.e_sliding[c];
+    (own ? sliding : spill_sliding)[js] += 0.5 * b.e_sliding[c];
     rolling[i] += 0.5 * b.e_rolling[c];
-    (own ? rolling : spill_rolling)[j] += 0.5 * b.e_rolling[c];
+    (own ? rolling : spill_rolling)[js] += 0.5 * b.e_rolling[c];
     d_sliding += b.e_sliding[c];
     d_rolling += b.e_rolling[c];
     d_damping += b.e_damping[c];
@@ -570,10 +571,18 @@ void Simulation::compute_forces(bool kick_after) {
       for (std::int64_t i = buf.first; i < buf.last; ++i)
         if (offsets[i + 1] > offsets[i])
           buf.touched = std::max<std::int64_t>(buf.touched, neighbors[offsets[i + 1] - 1] + 1);
-      std::fill(buf.force.begin() + buf.last, buf.force.begin() + buf.touched, Vec3{});
-      std::fill(buf.torque.begin() + buf.last, buf.torque.begin() + buf.touched, Vec3{});
-      std::fill(buf.sliding.begin() + buf.last, buf.sliding.begin() + buf.touched, 0.0);
-      std::fill(buf.rolling.begin() + buf.last, buf.rolling.begin() + buf.touched, 0.0);
+      // Spill range [last, touched), stored from index 0; it grows only after a list build extends it.
+      const auto spill = static_cast<std::size_t>(buf.touched - buf.last);
+      if (buf.force.size() < spill) {
+        buf.force.resize(spill);
+        buf.torque.resize(spill);
+        buf.sliding.resize(spill);
+        buf.rolling.resize(spill);
+      }
+      std::fill_n(buf.force.begin(), spill, Vec3{});
+      std::fill_n(buf.torque.begin(), spill, Vec3{});
+      std::fill_n(buf.sliding.begin(), spill, 0.0);
+      std::fill_n(buf.rolling.begin(), spill, 0.0);
       std::fill(buf.wall_force.begin(), buf.wall_force.end(), Vec3{});
       std::fill(buf.wall_torque.begin(), buf.wall_torque.end(), Vec3{});
       buf.d_sliding = buf.d_rolling = buf.d_damping = 0.0;
@@ -600,10 +609,11 @@ void Simulation::compute_forces(bool kick_after) {
         const ThreadBuffers& spill = buffers_[lower];
         const std::int64_t end = std::min(last, spill.touched);
         for (std::int64_t i = std::max(first, spill.last); i < end; ++i) {
-          p.force[i] += spill.force[i];
-          p.torque[i] += spill.torque[i];
-          p.dissipated_sliding[i] += spill.sliding[i];
-          p.dissipated_rolling[i] += spill.rolling[i];
+          const std::int64_t k = i - spill.last;
+          p.force[i] += spill.force[k];
+          p.torque[i] += spill.torque[k];
+          p.dissipated_sliding[i] += spill.sliding[k];
+          p.dissipated_rolling[i] += spill.rolling[k];
         }
       }
       if (kick_after)
@@ -839,7 +849,7 @@ std::vector<std::int32_t> Simulation::sort_spatially() {
   // initialise() is initialised again first. The order comes from the positions alone (no extra build,
   // which would change the lists' reference positions and cost a third list's memory at its peak).
   if (!initialised_ || lists_.pairs.offsets.size() != particles.size() + 1 || buffers_.empty() ||
-      buffers_.front().force.size() != particles.size())
+      position_at_build_.size() != particles.size())
     initialise();
   const std::vector<std::int32_t> old_of_new = lists_.bin_cells(particles, domain, skin);
   std::vector<std::int32_t> new_of_old(old_of_new.size());
@@ -905,10 +915,11 @@ void Simulation::allocate_buffers() {
   const std::size_t n = particles.size();
   buffers_.resize(static_cast<std::size_t>(team_));
   for (auto& b : buffers_) {
-    b.force.assign(n, {});
-    b.torque.assign(n, {});
-    b.sliding.assign(n, 0.0);
-    b.rolling.assign(n, 0.0);
+    // The spill buffers grow to what the lists need (compute_forces): none with one thread.
+    b.force.clear();
+    b.torque.clear();
+    b.sliding.clear();
+    b.rolling.clear();
     b.wall_force.assign(walls.size(), {});
     b.wall_torque.assign(walls.size(), {});
   }

@@ -89,8 +89,9 @@ class Simulation {
   std::vector<std::int32_t> sort_spatially();
 
  private:
-  // One per OpenMP thread, each on its own cache lines: a thread writes only its own buffer in the
-  // contact loops (no atomics), and the fixed-order sum over buffers keeps runs bit-identical.
+  // One per force block (OpenMP thread), each on its own cache lines: a thread writes only its own
+  // block's particles and its own buffer in the contact loops (no atomics), and the fixed-order merge of
+  // the buffers keeps runs bit-identical.
   // A batch of touching pairs in structure-of-arrays form. The neighbour scan fills it; the contact law
   // then runs over it as one loop that the compiler vectorises, so that the long square-root and division
   // chains of many contacts overlap (one contact at a time, the law was bound by their latency: about
@@ -130,6 +131,8 @@ class Simulation {
   };
 
   struct alignas(64) ThreadBuffers {
+    // Spill: what the block's contacts put on partners above the block, particle last + k at index k
+    // (the block's own particles are written directly); merged in block order after the force loop.
     std::vector<Vec3> force, torque;
     std::vector<double> sliding, rolling;
     std::vector<Vec3> wall_force, wall_torque;
@@ -141,7 +144,7 @@ class Simulation {
     std::vector<PairContact> contacts_now;  // the block's contacts found this step (swapped into the lists)
   };
 
-  void allocate_buffers();  // per-thread force buffers for team_ threads, n particles, the walls
+  void allocate_buffers();  // per-thread buffers for team_ threads and the walls
   void update_time_step();
   void find_particle_material();
   // Block bounds of the force evaluation (one block per thread), balanced by the work of the particles'
