@@ -212,6 +212,7 @@ void Simulation::update_inner_list() {
   if (!inner_list || !(gap < skin)) return;
   filter_pairs(lists_.pairs, particles, domain, gap, inner_);
   inner_gap_ = gap;
+  ++inner_filters_;
   inner_moved_at_filter_ = max_moved_since_build_;
   inner_valid_ = true;
 }

@@ -57,6 +57,7 @@ class Simulation {
   double rayleigh_limit() const { return rayleigh_dt_; }  // smallest Rayleigh step of the particles
   const NeighborList& neighbors() const { return lists_; }
   std::uint64_t list_builds() const { return list_builds_; }  // neighbour-list builds so far
+  std::uint64_t inner_list_filters() const { return inner_filters_; }  // inner lists filtered (this process)
 
   // ---- measurements (not for the hot loop) ----
   std::size_t contact_count() const { return contacts_; }  // touching pairs + wall contacts, last step
@@ -179,6 +180,7 @@ class Simulation {
   bool inner_valid_ = false;
   double inner_moved_at_filter_ = 0.0;  // m
   double inner_gap_ = 0.0;              // m, the gap it was filtered with
+  std::uint64_t inner_filters_ = 0;
   const PairList& scanned_list() const { return inner_valid_ ? inner_ : lists_.pairs; }
   void update_inner_list();
   void reset_forces();  // F = m g, T = 0: what a force evaluation adds the contacts onto

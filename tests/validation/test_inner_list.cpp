@@ -1,0 +1,61 @@
+// The inner list (Simulation::inner_list) only shortens what the force loop scans: the same touching
+// pairs are met in the same order, so a run with it and one scanning the whole skin list must end in the
+// same bytes, through settling (the inner list filtered again and again as the grains move, switched off
+// while they fly, back once they rest) and through rebuilds of the skin list.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstring>
+
+#include "support/box_scene.hpp"
+
+using namespace sigran;
+
+namespace {
+
+Simulation settling_box(bool inner) {
+  Simulation sim;
+  sim.pairs = PairTable({test::glass(5e7), test::steel(2e8)});
+  PairInput grains;
+  grains.sliding_friction = 0.3;
+  grains.rolling_friction = 1e-5;
+  grains.damping_ratio = 0.3;
+  sim.set_pair(0, 0, grains);
+  sim.set_pair(0, 1, grains);
+  sim.gravity = {0, 0, -100.0};  // m/s^2: a bed forms within the test's steps
+  test::add_box(sim, 0.012, 1);
+  test::add_gas(sim, {0, 0, 0}, {0.012, 0.012, 0.005}, 900, 0.25e-3, 0.6e-3, 0.05, 11);
+  sim.inner_list = inner;
+  return sim;
+}
+
+bool same_bytes(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
+}
+
+}  // namespace
+
+TEST(InnerList, SameBytesAsTheSkinList) {
+  Simulation with = settling_box(true);
+  Simulation without = settling_box(false);
+  for (int chunk = 0; chunk < 14; ++chunk) {
+    with.run(1000);
+    without.run(1000);
+    ASSERT_TRUE(same_bytes(with.particles.position, without.particles.position)) << "after " << with.step_count();
+    ASSERT_TRUE(same_bytes(with.particles.velocity, without.particles.velocity)) << "after " << with.step_count();
+    ASSERT_TRUE(same_bytes(with.particles.angular_velocity, without.particles.angular_velocity));
+    ASSERT_EQ(with.contact_count(), without.contact_count());
+  }
+  const EnergyBooks a = with.energy_report().books, b = without.energy_report().books;
+  EXPECT_EQ(a.damping, b.damping);
+  EXPECT_EQ(a.sliding, b.sliding);
+  EXPECT_EQ(a.rolling, b.rolling);
+  EXPECT_EQ(without.inner_list_filters(), 0u);
+  // The inner list was really used, and filtered again many times as the grains moved.
+  EXPECT_GT(with.inner_list_filters(), 10u);
+  EXPECT_GT(with.list_builds(), 5u);
+  EXPECT_GT(with.contact_count(), with.particles.size());  // a settling bed, not a gas
+  std::printf("%zu particles, %zu contacts, %llu skin-list builds, %llu inner filters\n", with.particles.size(),
+              with.contact_count(), static_cast<unsigned long long>(with.list_builds()),
+              static_cast<unsigned long long>(with.inner_list_filters()));
+}
