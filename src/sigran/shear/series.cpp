@@ -178,10 +178,10 @@ SeriesEstimate estimate_series(const DirectShearSpec& spec, const std::vector<do
     particle_steps += (static_cast<double>(steps) + consolidation_steps) * n;
   }
   e.seconds = particle_steps / rate;
-  // Per particle: the SoA store (about 200 B); half-list entries within the skin (about 8, each a 4 B index
-  // and a 56 B history, twice while a rebuild merges) with the cell grid (about 1 KB); the force buffers of
-  // each thread (64 B). Per frame: about 200 B of particle data and 3 contact records of 136 B.
-  const double per_particle = 200.0 + 1000.0 + 64.0 * std::max(1, omp_get_max_threads());
+  // Per particle: the SoA store (about 200 B); half-list entries within the skin (about 8 of 4 B, three
+  // copies while a rebuild runs) and the inner list's (about 3); the contacts' history (about 2 of 64 B,
+  // twice: last step's and this step's); the cell grid and the force blocks' spill ranges (a few per cent).
+  const double per_particle = 200.0 + 8.0 * 4.0 * 3.0 + 3.0 * 4.0 + 2.0 * 64.0 * 2.0;
   const double frames = spec.micro ? spec.shear_displacement / frame_interval(spec) + 2.0 : 0.0;
   // The frames twice more: a checkpoint serialises them into one buffer, and a resume reads that back.
   e.memory_bytes = n * (2.0 * per_particle + 3.0 * frames * (200.0 + 3.0 * 136.0));
