@@ -913,7 +913,6 @@ void Simulation::find_particle_material() {
 }
 
 void Simulation::allocate_buffers() {
-  const std::size_t n = particles.size();
   buffers_.resize(static_cast<std::size_t>(team_));
   for (auto& b : buffers_) {
     // The spill buffers grow to what the lists need (compute_forces): none with one thread.
