@@ -1,4 +1,4 @@
-// Test scenes shared by the energy, determinism and deposition tests: a closed box of six walls
+// Test scenes shared by the energy, determinism, deposition, spatial-sort and inner-list tests: a closed box of six walls
 // (normals inward, faces overlapping at the edges so there are no gaps) filled with random polydisperse
 // spheres. Kept in one place so each test states only what it varies.
 #pragma once
@@ -42,6 +42,24 @@ inline void add_gas(Simulation& sim, Vec3 lo, Vec3 hi, std::size_t count, double
   for (std::size_t i = 0; i < pl.position.size(); ++i)
     sim.particles.add(pl.position[i], {gauss(rng), gauss(rng), gauss(rng)},
                       {gauss(rng) / r_max, gauss(rng) / r_max, gauss(rng) / r_max}, pl.radius[i], density, mat);
+}
+
+// A shaken, polydisperse box settling under strong gravity (a bed forms within some thousand steps):
+// walls, friction, rolling resistance, contact history, many list builds. For tests of what must not
+// change the physics (the spatial sort, the inner list).
+inline Simulation settling_box() {
+  Simulation sim;
+  sim.pairs = PairTable({glass(5e7), steel(2e8)});
+  PairInput grains;
+  grains.sliding_friction = 0.3;
+  grains.rolling_friction = 1e-5;
+  grains.damping_ratio = 0.3;
+  sim.set_pair(0, 0, grains);
+  sim.set_pair(0, 1, grains);
+  sim.gravity = {0, 0, -100.0};  // m/s^2
+  add_box(sim, 0.012, 1);
+  add_gas(sim, {0, 0, 0}, {0.012, 0.012, 0.005}, 900, 0.25e-3, 0.6e-3, 0.05, 11);  // about 0.4 solid
+  return sim;
 }
 
 }  // namespace sigran::test

@@ -14,17 +14,7 @@ using namespace sigran;
 namespace {
 
 Simulation settling_box(bool inner) {
-  Simulation sim;
-  sim.pairs = PairTable({test::glass(5e7), test::steel(2e8)});
-  PairInput grains;
-  grains.sliding_friction = 0.3;
-  grains.rolling_friction = 1e-5;
-  grains.damping_ratio = 0.3;
-  sim.set_pair(0, 0, grains);
-  sim.set_pair(0, 1, grains);
-  sim.gravity = {0, 0, -100.0};  // m/s^2: a bed forms within the test's steps
-  test::add_box(sim, 0.012, 1);
-  test::add_gas(sim, {0, 0, 0}, {0.012, 0.012, 0.005}, 900, 0.25e-3, 0.6e-3, 0.05, 11);
+  Simulation sim = test::settling_box();
   sim.inner_list = inner;
   return sim;
 }

@@ -14,27 +14,9 @@
 
 using namespace sigran;
 
-namespace {
-
-Simulation shaken_box() {
-  Simulation sim;
-  sim.pairs = PairTable({test::glass(5e7), test::steel(2e8)});
-  PairInput grains;
-  grains.sliding_friction = 0.3;
-  grains.rolling_friction = 1e-5;
-  grains.damping_ratio = 0.3;
-  sim.set_pair(0, 0, grains);
-  sim.set_pair(0, 1, grains);
-  sim.gravity = {0, 0, -100.0};  // m/s^2: a bed forms within the test's steps
-  test::add_box(sim, 0.012, 1);
-  test::add_gas(sim, {0, 0, 0}, {0.012, 0.012, 0.005}, 900, 0.25e-3, 0.6e-3, 0.05, 11);  // about 0.4 solid
-  return sim;
-}
-
-}  // namespace
 
 TEST(SpatialSort, RenumberedRunEndsInTheSameState) {
-  Simulation plain = shaken_box();
+  Simulation plain = test::settling_box();
   plain.run(12000);  // contacts formed, histories loaded, the gas settling onto the floor
   Simulation sorted = plain;
   const std::vector<std::int32_t> new_of_old = sorted.sort_spatially();
@@ -72,7 +54,7 @@ TEST(SpatialSort, RenumberedRunEndsInTheSameState) {
 // its prepared sample at the start of each test): the order comes from the positions, not from scratch
 // that a checkpoint does not keep.
 TEST(SpatialSort, LoadedSimulationSortsAsTheSavedOne) {
-  Simulation original = shaken_box();
+  Simulation original = test::settling_box();
   original.run(2000);
   BinaryWriter w;
   original.save(w);

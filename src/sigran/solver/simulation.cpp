@@ -282,15 +282,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
       b.hfx[c] = h.spring_force.x, b.hfy[c] = h.spring_force.y, b.hfz[c] = h.spring_force.z;
       b.hk[c] = h.stiffness;
       b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
-      if constexpr (!OneMaterial) {
-        const PairConstants& pc = pairs.constants(material[i], material[j]);
-        b.kn[c] = pc.normal_stiffness_per_sqrt_r;
-        b.kt[c] = pc.tangential_stiffness_per_sqrt_r;
-        b.cn[c] = pc.normal_damping_per_sqrt_mk;
-        b.ct[c] = pc.tangential_damping_per_sqrt_mk;
-        b.mu_s[c] = pc.params.sliding_friction;
-        b.mu_r[c] = pc.params.rolling_friction;
-      }
+      if constexpr (!OneMaterial) b.set_constants(c, pairs.constants(material[i], material[j]));
     }
     evaluate_batch<OneMaterial, false>(b, one_material);
     add_batch(buf);
@@ -499,15 +491,7 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
       b.hfx[c] = h.spring_force.x, b.hfy[c] = h.spring_force.y, b.hfz[c] = h.spring_force.z;
       b.hk[c] = h.stiffness;
       b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
-      if constexpr (!OneMaterial) {
-        const PairConstants& pc = pairs.constants(p.material[i], wall.material);
-        b.kn[c] = pc.normal_stiffness_per_sqrt_r;
-        b.kt[c] = pc.tangential_stiffness_per_sqrt_r;
-        b.cn[c] = pc.normal_damping_per_sqrt_mk;
-        b.ct[c] = pc.tangential_damping_per_sqrt_mk;
-        b.mu_s[c] = pc.params.sliding_friction;
-        b.mu_r[c] = pc.params.rolling_friction;
-      }
+      if constexpr (!OneMaterial) b.set_constants(c, pairs.constants(p.material[i], wall.material));
       if (b.count == ContactBatch::kCapacity) flush();
     }
     if (b.count > 0) flush();

@@ -118,6 +118,15 @@ class Simulation {
     alignas(64) double nx[kCapacity], ny[kCapacity], nz[kCapacity];
     alignas(64) double tx[kCapacity], ty[kCapacity], tz[kCapacity];
     alignas(64) double e_sliding[kCapacity], e_rolling[kCapacity], e_damping[kCapacity];
+
+    void set_constants(int c, const PairConstants& pc) {
+      kn[c] = pc.normal_stiffness_per_sqrt_r;
+      kt[c] = pc.tangential_stiffness_per_sqrt_r;
+      cn[c] = pc.normal_damping_per_sqrt_mk;
+      ct[c] = pc.tangential_damping_per_sqrt_mk;
+      mu_s[c] = pc.params.sliding_friction;
+      mu_r[c] = pc.params.rolling_friction;
+    }
   };
 
   // Owns a thread's batch; scratch only, so a copied simulation gets a fresh one of its own.
