@@ -232,7 +232,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", default="20000,100000", help="bed sizes (beads), comma-separated")
     ap.add_argument("--bed", action="append", default=[], metavar="SIZE=CSV",
-                    help="use this bed CSV for SIZE instead of preparing one (e.g. a series' sample, sigran_bed export)")
+                    help="use this bed CSV for SIZE instead of preparing one (e.g. a series' sample, sigran_bed export); "
+                         "a SIZE that --sizes does not name is added to it")
     ap.add_argument("--steps", type=int, default=1000, help="timed steps per run")
     ap.add_argument("--repeats", type=int, default=3, help="runs per code and thread count (median reported)")
     ap.add_argument("--threads", default="1,2", help="thread (rank) counts")
@@ -258,6 +259,7 @@ def main():
         sizes = [int(s) for s in a.sizes.split(",") if s]
         threads = [int(t) for t in a.threads.split(",") if t]
         given = dict((int(k), v) for k, v in (b.split("=", 1) for b in a.bed))
+        sizes += [k for k in given if k not in sizes]  # a --bed is timed even when --sizes does not name it
     except ValueError as e:
         fail("--sizes/--threads/--bed: %s" % e)
     os.makedirs(a.work, exist_ok=True)
