@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <stdexcept>
 
 #include "support/box_scene.hpp"
 
@@ -48,4 +49,23 @@ TEST(InnerList, SameBytesAsTheSkinList) {
   std::printf("%zu particles, %zu contacts, %llu skin-list builds, %llu inner filters\n", with.particles.size(),
               with.contact_count(), static_cast<unsigned long long>(with.list_builds()),
               static_cast<unsigned long long>(with.inner_list_filters()));
+}
+
+TEST(InnerList, NegativeFractionRefused) {
+  Simulation sim = test::settling_box();
+  sim.inner_skin_fraction = -0.1;  // would drop touching pairs from the scan
+  EXPECT_THROW(sim.initialise(), std::invalid_argument);
+}
+
+// Particles appended without initialise() again: the next step initialises (their lists, the reference
+// positions) instead of reading past the end of the per-particle state.
+TEST(SimulationLists, StepAfterAppendingInitialisesAgain) {
+  Simulation sim = test::settling_box();
+  sim.run(200);
+  const std::size_t n = sim.particles.size();
+  sim.particles.add({0.006, 0.006, 0.0105}, {}, {}, 0.3e-3, sim.pairs.material(0).density, 0);
+  sim.run(200);
+  EXPECT_EQ(sim.particles.size(), n + 1);
+  EXPECT_EQ(sim.lost_particles(), 0u);
+  EXPECT_LT(sim.particles.position[n].z, 0.0105);  // it falls
 }

@@ -65,6 +65,8 @@ void Simulation::initialise() {
   if (!initialised_) automatic_time_step_ = time_step <= 0.0;
   update_time_step();
   if (skin <= 0.0) skin = n > 0 ? 0.4 * d_min : 1e-4;
+  if (!(inner_skin_fraction >= 0.0))
+    throw std::invalid_argument("inner_skin_fraction must be at least 0 (it is a fraction of the skin)");
   for (int k = 0; k < 3; ++k) {
     if (!(domain.hi[k] > domain.lo[k]))
       throw std::invalid_argument("domain: max must exceed min on every axis");
@@ -138,7 +140,8 @@ void Simulation::set_youngs_modulus(int material, double youngs_modulus, double 
 }
 
 void Simulation::step() {
-  if (!initialised_) initialise();
+  // Particles appended since the last initialise() (which sets up their lists): initialise again.
+  if (!initialised_ || position_at_build_.size() != particles.size()) initialise();
   kick_and_drift();
   for (auto& w : walls) {
     const Vec3 dx = time_step * w.velocity;
@@ -801,10 +804,25 @@ void Simulation::load(BinaryReader& in) {
     in.fail("neighbour lists do not match the particles and walls");
   // Everything the step indexes by particle, wall or material must fit, or a checkpoint of another build
   // (or a bug) would read out of bounds instead of being refused.
+  // The force loop relies on more than bounds: rows strictly ascending above their particle (the spill
+  // range and the block ownership follow from it), contacts sorted by (i, j) (the merge), blocks covering
+  // the particles from 0.
   bool fits = true;
+  const PairContact* before = nullptr;
   for (const auto& segment : lists_.contacts.segments)
-    for (const PairContact& c : segment)
-      fits = fits && c.i >= 0 && c.i < c.j && static_cast<std::size_t>(c.j) < n;
+    for (const PairContact& c : segment) {
+      fits = fits && c.i >= 0 && c.i < c.j && static_cast<std::size_t>(c.j) < n &&
+             (!before || before->i < c.i || (before->i == c.i && before->j < c.j));
+      before = &c;
+    }
+  const std::vector<std::int32_t>& offsets = lists_.pairs.offsets;
+  for (std::size_t i = 0; fits && i + 1 < offsets.size(); ++i) {
+    fits = offsets[i] <= offsets[i + 1] && offsets[i + 1] <= static_cast<std::int32_t>(lists_.pairs.neighbors.size());
+    for (std::int32_t k = offsets[i]; fits && k < offsets[i + 1]; ++k)
+      fits = lists_.pairs.neighbors[k] > (k == offsets[i] ? static_cast<std::int32_t>(i) : lists_.pairs.neighbors[k - 1]);
+  }
+  fits = fits && (block_start_.empty() ||
+                  (block_start_.size() == static_cast<std::size_t>(team_) + 1 && block_start_.front() == 0));
   for (const WallList& wl : lists_.walls) fits = fits && wl.history.size() == wl.particles.size();
   if (initialised_)
     fits = fits && position_at_build_.size() == n && wall_position_at_build_.size() == walls.size() &&
