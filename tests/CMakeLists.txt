@@ -16,6 +16,7 @@ file(GLOB UNIT_TESTS CONFIGURE_DEPENDS unit/*.cpp)
 sigran_test(unit_tests ${UNIT_TESTS})
 file(GLOB VALIDATION_TESTS CONFIGURE_DEPENDS validation/*.cpp)
 sigran_test(validation_tests ${VALIDATION_TESTS})
+target_compile_definitions(validation_tests PRIVATE SIGRAN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # Command-line program: exit statuses, the one-line error, and an end-to-end run (cli/run_cli.cmake).
 set(SIGRAN_CLI_CHECK ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:sigran_cli>)

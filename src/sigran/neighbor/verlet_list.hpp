@@ -87,11 +87,23 @@ class NeighborList {
     out.template put<std::uint64_t>(builds);
   }
   template <class Reader>
-  void load(Reader& in) {
+  // per_entry_history: the layout before 2026-12-15 (a history for every listed pair; the touching ones
+  // have a non-zero stiffness), converted on reading.
+  void load(Reader& in, bool per_entry_history = false) {
     in.get(pairs.offsets);
     in.get(pairs.neighbors);
     std::vector<PairContact> all;
-    in.get(all);
+    if (per_entry_history) {
+      std::vector<TangentialHistory> history;
+      in.get(history);
+      if (history.size() != pairs.neighbors.size()) in.fail("contact history does not match the pair list");
+      for (std::size_t i = 0; i + 1 < pairs.offsets.size(); ++i)
+        for (int32_t k = pairs.offsets[i]; k < pairs.offsets[i + 1]; ++k)
+          if (k >= 0 && static_cast<std::size_t>(k) < history.size() && history[k].stiffness != 0.0)
+            all.push_back({static_cast<int32_t>(i), pairs.neighbors[k], history[k]});
+    } else {
+      in.get(all);
+    }
     contacts.assign(all, {0, pairs.offsets.empty() ? 0 : static_cast<int32_t>(pairs.offsets.size() - 1)});
     walls.resize(in.template get<std::uint64_t>());
     for (WallList& w : walls) {

@@ -682,8 +682,9 @@ std::size_t Simulation::lost_particles() const {
 }
 
 namespace {
-// "SIGRANS2": the layout below (2026-12-15: contact history per touching pair); "SIGRANS1" kept it per
-// listed pair.
+// "SIGRANS2": the layout below (2026-12-15: contact history per touching pair, block bounds); "SIGRANS1",
+// with a history per listed pair and no block bounds, is still read (converted).
+constexpr std::uint64_t kSimulationTagV1 = 0x53494752414e5331ull;
 constexpr std::uint64_t kSimulationTag = 0x53494752414e5332ull;
 
 void put_wall(BinaryWriter& out, const Wall& w) {
@@ -753,8 +754,10 @@ void Simulation::save(BinaryWriter& out) const {
 }
 
 void Simulation::load(BinaryReader& in) {
-  if (in.get<std::uint64_t>() != kSimulationTag)
+  const auto tag = in.get<std::uint64_t>();
+  if (tag != kSimulationTag && tag != kSimulationTagV1)
     in.fail("not a SiGran simulation state (or another version)");
+  const bool v1 = tag == kSimulationTagV1;
   pairs.load(in);
   Particles& p = particles;
   in.get(p.position);
@@ -782,9 +785,10 @@ void Simulation::load(BinaryReader& in) {
   in.get(domain);
   in.get(gravity);
   for (double* x : {&time_step, &time_step_fraction, &skin, &time_, &rayleigh_dt_}) in.get(*x);
-  lists_.load(in);
+  lists_.load(in, v1);
   in.get(position_at_build_);
-  in.get(block_start_);
+  block_start_.clear();  // v1: balanced at the first force evaluation
+  if (!v1) in.get(block_start_);
   inner_valid_ = false;
   in.get(wall_position_at_build_);
   in.get(wall_force_previous_);
@@ -798,7 +802,7 @@ void Simulation::load(BinaryReader& in) {
   team_ = in.get<std::int32_t>();
   if (team_ < 1 || team_ > 4096) in.fail("bad thread count");
   find_particle_material();
-  if (in.get<std::uint64_t>() != kSimulationTag) in.fail("state does not end where it should");
+  if (in.get<std::uint64_t>() != tag) in.fail("state does not end where it should");
   if (lists_.pairs.offsets.size() != (initialised_ ? n + 1 : lists_.pairs.offsets.size()) ||
       lists_.walls.size() != (initialised_ ? walls.size() : lists_.walls.size()))
     in.fail("neighbour lists do not match the particles and walls");
