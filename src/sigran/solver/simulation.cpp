@@ -604,11 +604,16 @@ void Simulation::compute_forces(bool kick_after) {
           p.dissipated_rolling[i] += spill.rolling[k];
         }
       }
-      if (kick_after)
-        for (std::int64_t i = first; i < last; ++i) {
-          p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
-          p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
-        }
+    }
+    if (kick_after) {
+      // In equal shares of particles, not by block: the blocks are sized by contact work, and at 100 000
+      // beads this pass is bound by the bytes per particle.
+#pragma omp barrier
+#pragma omp for schedule(static)
+      for (std::int64_t i = 0; i < n; ++i) {
+        p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
+        p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
+      }
     }
   }
   contacts_ = 0;
