@@ -150,7 +150,7 @@ void Simulation::step() {
   }
   if (lists_need_rebuild()) rebuild_lists();
   update_inner_list();
-  compute_forces(true);  // and the closing half kick, in the same pass over the particles
+  compute_forces(true);  // and the closing half kick, inside the same parallel region
   update_walls();
   time_ += time_step;
   ++step_count_;
@@ -588,7 +588,7 @@ void Simulation::compute_forces(bool kick_after) {
     }
 #pragma omp barrier
     // Each block adds what the blocks below it left for its particles, in block order (so the sums are
-    // the same at every run with this team), then gives them the step's closing half kick.
+    // the same at every run with this team); the closing half kick follows, in equal shares.
     Particles& p = particles;
     const double half = 0.5 * time_step;
     for (int block = thread_id(); block < team_; block += threads_here()) {

@@ -163,7 +163,7 @@ class Simulation {
   void kick_and_drift();  // also measures the largest displacement since the lists were built
   bool lists_need_rebuild() const;
   void rebuild_lists();
-  // kick_after: the step's closing half kick, v += dt/2 F/m, fused into the pass that sums the buffers.
+  // kick_after: the step's closing half kick, v += dt/2 F/m, in the same parallel region after the merge.
   void compute_forces(bool kick_after = false);
   template <bool Periodic, bool OneMaterial>
   void pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous);
