@@ -236,7 +236,10 @@ RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress) {
   auto last_flush = start;
   if (progress) progress->start(start);
   for (std::uint64_t s = 1; s <= total; ++s) {
-    sim.step();
+    // The closing half kick waits for the next step unless this one's state is read (Simulation::advance).
+    sim.advance();
+    if (s % guard.interval == 0 || s % series_every == 0 || s % trajectory_every == 0 || s == total)
+      sim.complete_step();
     if (s % guard.interval == 0 || s % series_every == 0 || s == total) check();
     if (s % series_every == 0 || s == total) out.write_series(sim);
     if (s % trajectory_every == 0 || s == total) out.write_trajectory(sim);

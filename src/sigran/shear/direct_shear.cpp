@@ -422,11 +422,13 @@ void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
 class Checkpointer {
  public:
   explicit Checkpointer(const TestCheckpoint* c) : c_(c), last_(std::chrono::steady_clock::now()) {}
-  void poll(const Simulation& sim, const TestState& st, const GuardLimits& limits) {
+  // A step left incomplete (Simulation::advance) is completed before its state is written.
+  void poll(Simulation& sim, const TestState& st, const GuardLimits& limits) {
     if (c_ == nullptr) return;
     const bool stop = c_->stop_requested && c_->stop_requested();
     const auto now = std::chrono::steady_clock::now();
     if (!stop && std::chrono::duration<double>(now - last_).count() < c_->interval_seconds) return;
+    sim.complete_step();
     enforce_guards(sim, limits);  // a checkpoint only of a state the guards passed
     write_checkpoint(c_->file, save_test(sim, st));
     last_ = now;
@@ -467,14 +469,19 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   while (st.stage == 0) {
     ck.poll(sim, st, guard_limits);
     double sum = 0.0, lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
+    // Between steps only the platen's force is read: the closing half kicks wait (Simulation::advance).
     for (std::uint64_t k = 0; k < window; ++k) {
-      sim.step();
+      sim.advance();
       const double stress = platen_stress();
       sum += stress;
       lowest = std::min(lowest, stress);
       highest = std::max(highest, stress);
-      if (k % guard_limits.interval == 0) enforce_guards(sim, guard_limits);
+      if (k % guard_limits.interval == 0) {
+        sim.complete_step();
+        enforce_guards(sim, guard_limits);
+      }
     }
+    sim.complete_step();
     const double mean = sum / static_cast<double>(window);
     out.consolidation.stress = mean;
     out.consolidation.deviation = mean / normal_stress - 1.0;
@@ -543,8 +550,15 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   const auto wall_start = std::chrono::steady_clock::now();
   const double wall_before = out.shear_wall_seconds;
   while (true) {
-    ck.poll(sim, st, guard_limits);
     const double d = sim.walls[0].center.x - st.x0;
+    // A step whose state is read here (frame, record; a checkpoint completes its own) is completed; the
+    // others leave their closing half kick to the next step (Simulation::advance).
+    {
+      const bool last = s.max_shear_steps > 0 && st.error_count >= s.max_shear_steps;
+      const bool ends = d >= s.shear_displacement || last;
+      if (ends || d >= st.next_record - 1e-15 || (s.micro && d >= st.next_frame - 1e-15)) sim.complete_step();
+    }
+    ck.poll(sim, st, guard_limits);
     const double stress_error = std::fabs(platen_stress() / normal_stress - 1.0);
     st.error_sum += stress_error;
     ++st.error_count;
@@ -610,11 +624,15 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
         break;
       }
     }
-    sim.step();
-    if (sim.step_count() % guard_limits.interval == 0) enforce_guards(sim, guard_limits);
+    sim.advance();
+    if (sim.step_count() % guard_limits.interval == 0) {
+      sim.complete_step();
+      enforce_guards(sim, guard_limits);
+    }
     // Wall-clock time so far, so that a checkpoint carries it across a resume.
     out.shear_wall_seconds = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   }
+  sim.complete_step();
   out.mean_stress_error = st.error_sum / static_cast<double>(st.error_count);
   out.shear_wall_seconds = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return std::move(out);

@@ -53,6 +53,7 @@ double rayleigh_time_step(double radius, const Material& m) {
 }
 
 void Simulation::initialise() {
+  complete_step();
   const std::size_t n = particles.size();
   if (pairs.count() == 0) throw std::invalid_argument("no materials defined");
   double d_min = 0.0;
@@ -140,8 +141,16 @@ void Simulation::set_youngs_modulus(int material, double youngs_modulus, double 
 }
 
 void Simulation::step() {
+  advance();
+  complete_step();
+}
+
+void Simulation::advance() {
   // Particles appended since the last initialise() (which sets up their lists): initialise again.
-  if (!initialised_ || position_at_build_.size() != particles.size()) initialise();
+  if (!initialised_ || position_at_build_.size() != particles.size()) {
+    complete_step();
+    initialise();
+  }
   kick_and_drift();
   for (auto& w : walls) {
     const Vec3 dx = time_step * w.velocity;
@@ -150,10 +159,30 @@ void Simulation::step() {
   }
   if (lists_need_rebuild()) rebuild_lists();
   update_inner_list();
-  compute_forces(true);  // and the closing half kick, inside the same parallel region
+  compute_forces();
+  kick_pending_ = true;
   update_walls();
   time_ += time_step;
   ++step_count_;
+}
+
+void Simulation::complete_step() {
+  if (!kick_pending_) return;
+  const auto n = static_cast<std::int64_t>(particles.size());
+  const double half = 0.5 * time_step;
+  Particles& p = particles;
+#pragma omp parallel for schedule(static) num_threads(team_)
+  for (std::int64_t i = 0; i < n; ++i) {
+    p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
+    p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
+  }
+  kick_pending_ = false;
+}
+
+void Simulation::require_complete(const char* what) const {
+  if (kick_pending_)
+    throw std::logic_error(std::string("Simulation::") + what +
+                           ": the last step's closing half kick is pending (advance()); call complete_step() first");
 }
 
 void Simulation::kick_and_drift() {
@@ -164,11 +193,19 @@ void Simulation::kick_and_drift() {
   const Vec3* __restrict__ at_build = position_at_build_.data();
   for (auto& b : buffers_) b.gravity_power = 0.0;  // a region given fewer threads leaves some unwritten
   double moved2 = 0.0;
+  const bool pending = kick_pending_;
+  kick_pending_ = false;
 #pragma omp parallel num_threads(team_) reduction(max : moved2)
   {
     double power = 0.0;
 #pragma omp for schedule(static)
     for (std::int64_t i = 0; i < n; ++i) {
+      // The last step's closing half kick first, written as complete_step() writes it (so that the
+      // compiler contracts both alike into fused multiply-adds): the same bytes as two passes.
+      if (pending) {
+        p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
+        p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
+      }
       p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
       p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
       p.force[i] = p.mass[i] * g;  // the next evaluation adds the contacts onto gravity
@@ -382,11 +419,14 @@ void Simulation::add_batch(ThreadBuffers& buf) {
   double* __restrict__ spill_rolling = buf.rolling.data();
   const auto last = static_cast<std::int32_t>(buf.last);
   std::vector<PairContact>& next = buf.contacts_now;
+  const std::size_t kept = next.size();
+  next.resize(kept + static_cast<std::size_t>(b.count));
+  PairContact* __restrict__ out = next.data() + kept;
   // Scalar sums kept in registers, written once: the buffers' scalars share cache lines with pointers.
   double d_sliding = 0.0, d_rolling = 0.0, d_damping = 0.0;
   for (int c = 0; c < b.count; ++c) {
     const std::int32_t i = b.first[c], j = b.second[c];
-    next.push_back({i, j, {{b.hfx[c], b.hfy[c], b.hfz[c]}, b.hk[c], {b.hdx[c], b.hdy[c], b.hdz[c]}}});
+    out[c] = {i, j, {{b.hfx[c], b.hfy[c], b.hfz[c]}, b.hk[c], {b.hdx[c], b.hdy[c], b.hdz[c]}}};
     const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
     const Vec3 n_cross_ft{b.nx[c], b.ny[c], b.nz[c]};
     const Vec3 roll{b.tx[c], b.ty[c], b.tz[c]};
@@ -531,7 +571,7 @@ void Simulation::wall_contact_inside(ThreadBuffers& buf, const Wall& wall, std::
   wall_torque -= cross(point - wall.center, c.force) + c.rolling_torque;
 }
 
-void Simulation::compute_forces(bool kick_after) {
+void Simulation::compute_forces() {
   const auto n = static_cast<std::int64_t>(particles.size());
   const bool periodic = domain.any_periodic();
   // One segment of contacts per force block (below); split again when the blocks moved (particles
@@ -588,9 +628,8 @@ void Simulation::compute_forces(bool kick_after) {
     }
 #pragma omp barrier
     // Each block adds what the blocks below it left for its particles, in block order (so the sums are
-    // the same at every run with this team); the closing half kick follows, in equal shares.
+    // the same at every run with this team).
     Particles& p = particles;
-    const double half = 0.5 * time_step;
     for (int block = thread_id(); block < team_; block += threads_here()) {
       const std::int64_t first = block_start_[block], last = block_start_[block + 1];
       for (int lower = 0; lower < block; ++lower) {
@@ -603,16 +642,6 @@ void Simulation::compute_forces(bool kick_after) {
           p.dissipated_sliding[i] += spill.sliding[k];
           p.dissipated_rolling[i] += spill.rolling[k];
         }
-      }
-    }
-    if (kick_after) {
-      // In equal shares of particles, not by block: the blocks are sized by contact work, and at 100 000
-      // beads this pass is bound by the bytes per particle.
-#pragma omp barrier
-#pragma omp for schedule(static)
-      for (std::int64_t i = 0; i < n; ++i) {
-        p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
-        p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
       }
     }
   }
@@ -650,6 +679,7 @@ void Simulation::update_walls() {
 }
 
 EnergyState Simulation::energy_state() const {
+  require_complete("energy_state");
   EnergyState e;
   const Particles& p = particles;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -721,6 +751,7 @@ Wall get_wall(BinaryReader& in) {
 }  // namespace
 
 void Simulation::save(BinaryWriter& out) const {
+  require_complete("save");
   out.put(kSimulationTag);
   pairs.save(out);
   const Particles& p = particles;
@@ -759,6 +790,7 @@ void Simulation::save(BinaryWriter& out) const {
 }
 
 void Simulation::load(BinaryReader& in) {
+  kick_pending_ = false;  // what was held before is replaced whole
   const auto tag = in.get<std::uint64_t>();
   if (tag != kSimulationTag && tag != kSimulationTagV1)
     in.fail("not a SiGran simulation state (or another version)");
@@ -857,6 +889,7 @@ void permute(std::vector<T>& values, const std::vector<std::int32_t>& old_of_new
 }  // namespace
 
 std::vector<std::int32_t> Simulation::sort_spatially() {
+  complete_step();
   // Lists of every particle are what renumber needs: a simulation with particles added since its last
   // initialise() is initialised again first. The order comes from the positions alone (no extra build,
   // which would change the lists' reference positions and cost a third list's memory at its peak).

@@ -48,8 +48,17 @@ class Simulation {
   // baseline carry on.
   void initialise();
   void step();
-  void run(std::uint64_t steps) {
-    for (std::uint64_t s = 0; s < steps; ++s) step();
+  // A step whose closing half kick (v += dt/2 F/m, the same for the spins) is left pending: the next
+  // step() or advance() applies it in its opening pass, which adds the same half kick twice, so the
+  // bytes are those of step() and one pass over the particles is saved (4 % at 20 000 beads). Until
+  // then the velocities and spins are half a kick behind: call complete_step() before reading them;
+  // energy_state(), energy_report() and save() refuse a pending kick (std::logic_error).
+  void advance();
+  void complete_step();  // applies a pending closing half kick; nothing otherwise
+  bool kick_pending() const { return kick_pending_; }
+  void run(std::uint64_t steps) {  // steps steps, complete at the end
+    for (std::uint64_t s = 0; s < steps; ++s) advance();
+    complete_step();
   }
 
   double time() const { return time_; }
@@ -160,11 +169,12 @@ class Simulation {
   // Block bounds of the force evaluation (one block per thread), balanced by the work of the particles'
   // listed pairs and contacts; recomputed at every list build (checkpointed: they fix the order of sums).
   void balance_blocks();  // sets particle_material_ (the batch then takes one set of constants)  // Rayleigh step of the particles; the automatic step follows it
-  void kick_and_drift();  // also measures the largest displacement since the lists were built
+  // Also measures the largest displacement since the lists were built; with a pending kick, applies it
+  // before the opening one (the same two additions as two passes).
+  void kick_and_drift();
   bool lists_need_rebuild() const;
   void rebuild_lists();
-  // kick_after: the step's closing half kick, v += dt/2 F/m, in the same parallel region after the merge.
-  void compute_forces(bool kick_after = false);
+  void compute_forces();
   template <bool Periodic, bool OneMaterial>
   void pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous);
   // Wall: contacts of particle i (first) with a wall, d from the wall's nearest point to the centre.
@@ -204,6 +214,8 @@ class Simulation {
   std::uint64_t list_builds_ = 0;
   std::size_t contacts_ = 0;
   bool initialised_ = false;
+  bool kick_pending_ = false;  // advance() left the closing half kick to the next pass (not saved: save() refuses it)
+  void require_complete(const char* what) const;
   bool automatic_time_step_ = false;
   int particle_material_ = 0;  // the particles' one material; -1 when they have several
   int team_ = 1;  // OpenMP threads of the force and integration regions, fixed at the first initialise()
