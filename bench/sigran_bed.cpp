@@ -66,6 +66,7 @@ int main(int argc, char** argv) {
   std::string out_path, bed_path, checkpoint_path, state_path;
   bool unsorted = false;
   bool skin_list_only = false;
+  double inner_fraction = -1.0;  // < 0: the simulation's default
   double box_x = 0.055, box_y = 0.055, restitution = 0.16, rolling_friction = 5e-6;
   int threads = 1;
   long steps = 1000, warmup = 200;
@@ -98,6 +99,9 @@ int main(int argc, char** argv) {
                   "CSV of the final state (x,y,z,vx,vy,vz,wx,wy,wz per bead, 17 digits), to compare builds");
   run->add_flag("--unsorted", unsorted,
                 "keep the bed file's particle order (no spatial sort before the run)");
+  run->add_option("--inner-fraction", inner_fraction,
+                  "the inner list's gap as a fraction of the skin (Simulation::inner_skin_fraction), to tune it")
+      ->check(CLI::Range(0.0, 1.0));
   run->add_flag("--skin-list-only", skin_list_only,
                 "the force loop scans the skin list itself (no inner list), to measure what that buys");
 
@@ -156,6 +160,7 @@ int main(int argc, char** argv) {
     bed = Bed{};  // the simulation holds the particles now: the file's copy would only add to the peak memory
     omp_set_num_threads(threads);
     sim.inner_list = !skin_list_only;
+    if (inner_fraction >= 0.0) sim.inner_skin_fraction = inner_fraction;
     sim.initialise();
     // As a direct shear test does with its sample (and LIGGGHTS with its atoms): neighbours in space
     // become neighbours in memory. --unsorted keeps the bed file's order, to measure what that buys.
@@ -184,10 +189,11 @@ int main(int argc, char** argv) {
         "{\"code\": \"sigran\", \"particles\": %zu, \"threads\": %d, \"steps\": %ld, \"seconds\": %.6g, "
         "\"particle_steps_per_s\": %.6g, \"contacts_per_particle\": %.6g, \"time_step_s\": %.17g, "
         "\"skin_m\": %.17g, "
-        "\"list_entries_per_particle\": %.6g, \"peak_rss_bytes\": %.6g, \"lost\": %zu}\n",
+        "\"list_entries_per_particle\": %.6g, \"scanned_per_particle\": %.6g, \"peak_rss_bytes\": %.6g, \"lost\": %zu}\n",
         sim.particles.size(), threads, steps, seconds, n * static_cast<double>(steps) / seconds,
         sigran::coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, false), sim.time_step,
-        sim.skin, static_cast<double>(sim.neighbors().pairs.neighbors.size()) / n, peak_rss_bytes(),
+        sim.skin, static_cast<double>(sim.neighbors().pairs.neighbors.size()) / n,
+        static_cast<double>(sim.scanned_pairs()) / n, peak_rss_bytes(),
         sim.lost_particles());
     return 0;
   } catch (const std::exception& e) {

@@ -245,6 +245,7 @@ void Simulation::reset_forces() {
 void Simulation::update_inner_list() {
   if (inner_valid_ && 2.0 * (max_moved_since_build_ + inner_moved_at_filter_) < inner_gap_) return;
   inner_valid_ = false;
+  scan_rows_valid_ = false;
   // The gap grows with the displacement already used up, so that a moving bed filters again only each
   // time its largest displacement since the skin list's build has tripled (8 D1: valid up to D = 3 D1);
   // once that reaches the skin, the skin list itself is scanned until its next build.
@@ -255,10 +256,12 @@ void Simulation::update_inner_list() {
   ++inner_filters_;
   inner_moved_at_filter_ = max_moved_since_build_;
   inner_valid_ = true;
+  scan_rows_valid_ = false;
 }
 
 void Simulation::rebuild_lists() {
   inner_valid_ = false;
+  scan_rows_valid_ = false;
   for (auto& x : particles.position) x = domain.wrap(x);
   lists_.build(particles, domain, walls, skin);
   balance_blocks();
@@ -329,28 +332,25 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
     b.count = 0;
   };
   int count = 0;
-  for (std::int32_t i = static_cast<std::int32_t>(buf.first); i < static_cast<std::int32_t>(buf.last); ++i) {
-    const Vec3 xi = position[i];
-    const double ri = radius[i];
-    const std::int32_t row_end = offsets[i + 1];
-    for (std::int32_t k = offsets[i]; k < row_end; ++k) {
-      const std::int32_t j = neighbors[k];
-      Vec3 d = xi - position[j];
-      if constexpr (Periodic) d = box.minimum_image(d);
-      const double rj = radius[j];
-      const double rsum = ri + rj;
-      const bool touching = norm2(d) < rsum * rsum;
-      // Written for every pair, kept (count advanced) only for a touching one.
-      b.first[count] = i;
-      b.second[count] = j;
-      b.dx[count] = d.x, b.dy[count] = d.y, b.dz[count] = d.z;
-      b.ri[count] = ri, b.rj[count] = rj;
-      count += touching ? 1 : 0;
-      if (count == ContactBatch::kCapacity) {
-        b.count = count;
-        flush();
-        count = 0;
-      }
+  const std::int32_t* __restrict__ rows = scan_rows_.data();
+  const std::int32_t k_end = offsets[buf.last];
+  for (std::int32_t k = offsets[buf.first]; k < k_end; ++k) {
+    const std::int32_t i = rows[k], j = neighbors[k];
+    Vec3 d = position[i] - position[j];
+    if constexpr (Periodic) d = box.minimum_image(d);
+    const double ri = radius[i], rj = radius[j];
+    const double rsum = ri + rj;
+    const bool touching = norm2(d) < rsum * rsum;
+    // Written for every pair, kept (count advanced) only for a touching one.
+    b.first[count] = i;
+    b.second[count] = j;
+    b.dx[count] = d.x, b.dy[count] = d.y, b.dz[count] = d.z;
+    b.ri[count] = ri, b.rj[count] = rj;
+    count += touching ? 1 : 0;
+    if (count == ContactBatch::kCapacity) {
+      b.count = count;
+      flush();
+      count = 0;
     }
   }
   b.count = count;
@@ -579,6 +579,15 @@ void Simulation::compute_forces() {
   if (block_start_.size() != static_cast<std::size_t>(team_) + 1 || block_start_.back() != n) balance_blocks();
   PairContacts& contacts = lists_.contacts;
   if (contacts.starts != block_start_) contacts.assign(contacts.gathered(), block_start_);
+  if (!scan_rows_valid_) {
+    const PairList& list = scanned_list();
+    scan_rows_.resize(list.neighbors.size());
+#pragma omp parallel for schedule(static) num_threads(team_)
+    for (std::int64_t i = 0; i < n; ++i)
+      std::fill(scan_rows_.begin() + list.offsets[i], scan_rows_.begin() + list.offsets[i + 1],
+                static_cast<std::int32_t>(i));
+    scan_rows_valid_ = true;
+  }
 #pragma omp parallel num_threads(team_)
   {
     // Each thread owns a contiguous block of particles, [first, last): it evaluates their pair rows
@@ -827,6 +836,7 @@ void Simulation::load(BinaryReader& in) {
   block_start_.clear();  // v1: balanced at the first force evaluation
   if (!v1) in.get(block_start_);
   inner_valid_ = false;
+  scan_rows_valid_ = false;
   in.get(wall_position_at_build_);
   in.get(wall_force_previous_);
   in.get(books_);
@@ -912,6 +922,7 @@ std::vector<std::int32_t> Simulation::sort_spatially() {
   permute(position_at_build_, old_of_new);
   lists_.renumber(new_of_old);
   inner_valid_ = false;
+  scan_rows_valid_ = false;
   balance_blocks();
   return new_of_old;
 }

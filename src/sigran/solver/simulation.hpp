@@ -67,6 +67,7 @@ class Simulation {
   const NeighborList& neighbors() const { return lists_; }
   std::uint64_t list_builds() const { return list_builds_; }  // neighbour-list builds so far
   std::uint64_t inner_list_filters() const { return inner_filters_; }  // inner lists filtered (this process)
+  std::size_t scanned_pairs() const { return scanned_list().neighbors.size(); }  // pairs the force loop scans now
 
   // ---- measurements (not for the hot loop) ----
   std::size_t contact_count() const { return contacts_; }  // touching pairs + wall contacts, last step
@@ -201,6 +202,11 @@ class Simulation {
   double inner_gap_ = 0.0;              // m, the gap it was filtered with
   std::uint64_t inner_filters_ = 0;
   const PairList& scanned_list() const { return inner_valid_ ? inner_ : lists_.pairs; }
+  // The row (i) of each entry of the scanned list: the scan walks the entries, not the rows, so that its
+  // loop has no exit per row (a row holds about three pairs, in no predictable number: one mispredicted
+  // branch per particle). Rebuilt when the scanned list changes.
+  std::vector<std::int32_t> scan_rows_;
+  bool scan_rows_valid_ = false;
   void update_inner_list();
   void reset_forces();  // F = m g, T = 0: what a force evaluation adds the contacts onto
   std::vector<std::int32_t> block_start_;  // team_ + 1 values: block b is [block_start_[b], block_start_[b+1])
