@@ -332,10 +332,8 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
     b.count = 0;
   };
   int count = 0;
-  const std::int32_t* __restrict__ rows = scan_rows_.data();
-  const std::int32_t k_end = offsets[buf.last];
-  for (std::int32_t k = offsets[buf.first]; k < k_end; ++k) {
-    const std::int32_t i = rows[k], j = neighbors[k];
+  std::size_t touched = 0;
+  auto scan = [&](std::int32_t i, std::int32_t j) {
     Vec3 d = position[i] - position[j];
     if constexpr (Periodic) d = box.minimum_image(d);
     const double ri = radius[i], rj = radius[j];
@@ -350,9 +348,25 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
     if (count == ContactBatch::kCapacity) {
       b.count = count;
       flush();
+      touched += static_cast<std::size_t>(count);
       count = 0;
     }
+  };
+  // Two walks over the same entries in the same order (the same batches, the same bytes). Where few
+  // scanned pairs touch (a loose bed: 12 % at 100 000 beads), the scan is most of the work and the
+  // walk over the entries with each one's row index wins (1.1-1.2x on 1 thread: no loop exit per row,
+  // whose length varies unpredictably); where most touch (75 % at 20 000), the walk by rows is 3-4 %
+  // faster (its particle i is loaded once per row). Chosen by the block's last step.
+  const std::int32_t k_begin = offsets[buf.first], k_end = offsets[buf.last];
+  if (buf.scan_entries) {
+    const std::int32_t* __restrict__ rows = scan_rows_.data();
+    for (std::int32_t k = k_begin; k < k_end; ++k) scan(rows[k], neighbors[k]);
+  } else {
+    for (std::int32_t i = static_cast<std::int32_t>(buf.first); i < static_cast<std::int32_t>(buf.last); ++i)
+      for (std::int32_t k = offsets[i]; k < offsets[i + 1]; ++k) scan(i, neighbors[k]);
   }
+  touched += static_cast<std::size_t>(count);
+  buf.scan_entries = 2 * touched < static_cast<std::size_t>(k_end - k_begin);
   b.count = count;
   if (count > 0) flush();
   while (next_previous < previous.size()) close(previous[next_previous++]);

@@ -162,6 +162,7 @@ class Simulation {
     std::int64_t first = 0, last = 0, touched = 0;
     ScratchBatch batch;
     std::vector<PairContact> contacts_now;  // the block's contacts found this step (swapped into the lists)
+    bool scan_entries = false;  // the scan walks entries, not rows (pair_forces; scratch: changes no result)
   };
 
   void allocate_buffers();  // per-thread buffers for team_ threads and the walls
