@@ -69,3 +69,24 @@ TEST(SimulationLists, StepAfterAppendingInitialisesAgain) {
   EXPECT_EQ(sim.lost_particles(), 0u);
   EXPECT_LT(sim.particles.position[n].z, 0.0105);  // it falls
 }
+
+// The scan's two walks (rows, entries with a row index each) meet the same pairs in the same order:
+// through settling (a gas at first, where the automatic choice walks entries; a bed at the end, rows).
+TEST(ScanWalk, RowsAndEntriesGiveTheSameBytes) {
+  Simulation rows = test::settling_box(), entries = test::settling_box(), automatic = test::settling_box();
+  rows.scan_walk = Simulation::ScanWalk::Rows;
+  entries.scan_walk = Simulation::ScanWalk::Entries;
+  for (int chunk = 0; chunk < 14; ++chunk) {
+    rows.run(1000);
+    entries.run(1000);
+    automatic.run(1000);
+    ASSERT_TRUE(same_bytes(rows.particles.position, entries.particles.position)) << rows.step_count();
+    ASSERT_TRUE(same_bytes(rows.particles.velocity, entries.particles.velocity)) << rows.step_count();
+    ASSERT_TRUE(same_bytes(rows.particles.angular_velocity, entries.particles.angular_velocity));
+    ASSERT_TRUE(same_bytes(rows.particles.velocity, automatic.particles.velocity)) << rows.step_count();
+  }
+  EXPECT_EQ(rows.energy_report().books.damping, entries.energy_report().books.damping);
+  EXPECT_EQ(rows.energy_report().books.sliding, entries.energy_report().books.sliding);
+  EXPECT_GT(rows.list_builds(), 3u);
+  EXPECT_GT(rows.contact_count(), rows.particles.size());  // a settled bed at the end
+}

@@ -358,7 +358,8 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
   // whose length varies unpredictably); where most touch (75 % at 20 000), the walk by rows is 3-4 %
   // faster (its particle i is loaded once per row). Chosen by the block's last step.
   const std::int32_t k_begin = offsets[buf.first], k_end = offsets[buf.last];
-  if (buf.scan_entries) {
+  const bool by_entries = scan_walk == ScanWalk::Automatic ? buf.scan_entries : scan_walk == ScanWalk::Entries;
+  if (by_entries) {
     const std::int32_t* __restrict__ rows = scan_rows_.data();
     for (std::int32_t k = k_begin; k < k_end; ++k) scan(rows[k], neighbors[k]);
   } else {

@@ -1,7 +1,8 @@
 // The simulation: a model (materials, walls' geometry, options) and its mutable state, advanced by
 // step(). One step is a short pipeline:
 //   half kick + drift ▸ move walls ▸ rebuild neighbour lists if the skin is used up ▸
-//   forces (pairs, walls, gravity; dissipation booked) ▸ half kick ▸ wall books and controllers.
+//   forces (pairs, walls, gravity; dissipation booked) ▸ half kick ▸ wall books and controllers
+// (advance() leaves that last half kick to the next step's opening pass: the same bytes, one pass less).
 // Velocity Verlet (kick-drift-kick) for translation and rotation: second order, symplectic without
 // damping. Parallel loops use OpenMP with per-thread force buffers reduced in a fixed order, so two runs
 // with the same thread count are bit-identical.
@@ -41,6 +42,11 @@ class Simulation {
   // to the bit either way (the same touching pairs in the same order); false scans the skin list itself.
   bool inner_list = true;
   double inner_skin_fraction = 0.05;  // at least; more once the particles have moved (update_inner_list)
+  // How the scan walks the scanned list: by rows (particle i, then its partners) or by entries (with a
+  // row index per entry); Automatic picks per block from its last step (pair_forces). The same pairs in
+  // the same order either way, so the same bytes; the other two settings are there to show that.
+  enum class ScanWalk { Automatic, Rows, Entries };
+  ScanWalk scan_walk = ScanWalk::Automatic;
 
   // Checks the set-up, fixes the time step, builds the lists and computes the forces at t = 0.
   // Throws std::invalid_argument with a readable reason. May be called again after appending particles
@@ -50,9 +56,10 @@ class Simulation {
   void step();
   // A step whose closing half kick (v += dt/2 F/m, the same for the spins) is left pending: the next
   // step() or advance() applies it in its opening pass, which adds the same half kick twice, so the
-  // bytes are those of step() and one pass over the particles is saved (4 % at 20 000 beads). Until
-  // then the velocities and spins are half a kick behind: call complete_step() before reading them;
-  // energy_state(), energy_report() and save() refuse a pending kick (std::logic_error).
+  // bytes are those of step() and one pass over the particles is saved (1.10x at 100 000 beads on 1
+  // thread; within the machine's drift at 20 000). Until then the velocities and spins are half a kick
+  // behind: call complete_step() before reading them; energy_state(), energy_report() and save() refuse
+  // a pending kick (std::logic_error).
   void advance();
   void complete_step();  // applies a pending closing half kick; nothing otherwise
   bool kick_pending() const { return kick_pending_; }
@@ -203,7 +210,7 @@ class Simulation {
   double inner_gap_ = 0.0;              // m, the gap it was filtered with
   std::uint64_t inner_filters_ = 0;
   const PairList& scanned_list() const { return inner_valid_ ? inner_ : lists_.pairs; }
-  // The row (i) of each entry of the scanned list: the scan walks the entries, not the rows, so that its
+  // The row (i) of each entry of the scanned list, for the scan's walk by entries (pair_forces), whose
   // loop has no exit per row (a row holds about three pairs, in no predictable number: one mispredicted
   // branch per particle). Rebuilt when the scanned list changes.
   std::vector<std::int32_t> scan_rows_;
