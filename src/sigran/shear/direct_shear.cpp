@@ -551,20 +551,16 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   const double wall_before = out.shear_wall_seconds;
   while (true) {
     const double d = sim.walls[0].center.x - st.x0;
+    const bool last_step = s.max_shear_steps > 0 && st.error_count >= s.max_shear_steps;
+    const bool finishing = d >= s.shear_displacement || last_step;
     // A step whose state is read here (frame, record; a checkpoint completes its own) is completed; the
     // others leave their closing half kick to the next step (Simulation::advance).
-    {
-      const bool last = s.max_shear_steps > 0 && st.error_count >= s.max_shear_steps;
-      const bool ends = d >= s.shear_displacement || last;
-      if (ends || d >= st.next_record - 1e-15 || (s.micro && d >= st.next_frame - 1e-15)) sim.complete_step();
-    }
+    if (finishing || d >= st.next_record - 1e-15 || (s.micro && d >= st.next_frame - 1e-15)) sim.complete_step();
     ck.poll(sim, st, guard_limits);
     const double stress_error = std::fabs(platen_stress() / normal_stress - 1.0);
     st.error_sum += stress_error;
     ++st.error_count;
     if (d > 0.02 * s.shear_displacement) out.max_stress_error = std::max(out.max_stress_error, stress_error);
-    const bool last_step = s.max_shear_steps > 0 && st.error_count - 1 >= s.max_shear_steps;
-    const bool finishing = d >= s.shear_displacement || last_step;
     if (s.micro && (d >= st.next_frame - 1e-15 || finishing)) {
       MicroFrame f = capture_frame(sim, st.frame_base, out.frames.empty() ? nullptr : &out.frames.back(), st.t_shear);
       f.shear_displacement = d;

@@ -332,7 +332,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
     b.count = 0;
   };
   int count = 0;
-  std::size_t touched = 0;
+  std::size_t touching_pairs = 0;
   auto scan = [&](std::int32_t i, std::int32_t j) {
     Vec3 d = position[i] - position[j];
     if constexpr (Periodic) d = box.minimum_image(d);
@@ -348,7 +348,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
     if (count == ContactBatch::kCapacity) {
       b.count = count;
       flush();
-      touched += static_cast<std::size_t>(count);
+      touching_pairs += static_cast<std::size_t>(count);
       count = 0;
     }
   };
@@ -366,8 +366,8 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
     for (std::int32_t i = static_cast<std::int32_t>(buf.first); i < static_cast<std::int32_t>(buf.last); ++i)
       for (std::int32_t k = offsets[i]; k < offsets[i + 1]; ++k) scan(i, neighbors[k]);
   }
-  touched += static_cast<std::size_t>(count);
-  buf.scan_entries = 2 * touched < static_cast<std::size_t>(k_end - k_begin);
+  touching_pairs += static_cast<std::size_t>(count);
+  buf.scan_entries = 2 * touching_pairs < static_cast<std::size_t>(k_end - k_begin);
   b.count = count;
   if (count > 0) flush();
   while (next_previous < previous.size()) close(previous[next_previous++]);
@@ -434,14 +434,11 @@ void Simulation::add_batch(ThreadBuffers& buf) {
   double* __restrict__ spill_rolling = buf.rolling.data();
   const auto last = static_cast<std::int32_t>(buf.last);
   std::vector<PairContact>& next = buf.contacts_now;
-  const std::size_t kept = next.size();
-  next.resize(kept + static_cast<std::size_t>(b.count));
-  PairContact* __restrict__ out = next.data() + kept;
   // Scalar sums kept in registers, written once: the buffers' scalars share cache lines with pointers.
   double d_sliding = 0.0, d_rolling = 0.0, d_damping = 0.0;
   for (int c = 0; c < b.count; ++c) {
     const std::int32_t i = b.first[c], j = b.second[c];
-    out[c] = {i, j, {{b.hfx[c], b.hfy[c], b.hfz[c]}, b.hk[c], {b.hdx[c], b.hdy[c], b.hdz[c]}}};
+    next.push_back({i, j, {{b.hfx[c], b.hfy[c], b.hfz[c]}, b.hk[c], {b.hdx[c], b.hdy[c], b.hdz[c]}}});
     const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
     const Vec3 n_cross_ft{b.nx[c], b.ny[c], b.nz[c]};
     const Vec3 roll{b.tx[c], b.ty[c], b.tz[c]};
