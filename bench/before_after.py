@@ -34,7 +34,9 @@ def cpu_model():
 def run_once(command, bed, steps, threads):
     cmd = shlex.split(command)
     cmd = [cmd[0], "run", "--bed", bed, "--steps", str(steps), "--warmup", "50", "--threads", str(threads)] + cmd[1:]
-    env = dict(os.environ, OMP_NUM_THREADS=str(threads))
+    # Thread k bound to core k, as bench/compare_liggghts.py runs both codes: the cores of a shared VM need
+    # not be equal, and an unbound 1-thread run lands on either.
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads), OMP_PLACES="cores", OMP_PROC_BIND="close")
     r = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if r.returncode != 0:
         sys.exit("before_after: %s failed: %s" % (" ".join(cmd), r.stderr.strip()[-500:]))

@@ -15,7 +15,10 @@ through LIGGGHTS's mapping, which SiGran offers as `restitution_model = "liggght
    are counted and ours must be zero there;
 2. times a fixed number of steps in each code on 1 and 2 threads (OpenMP here, MPI ranks for LIGGGHTS),
    --repeats times each, interleaved, and prints the medians: particle-steps per second, peak resident
-   memory, contacts per particle, and our ratio to LIGGGHTS.
+   memory, contacts per particle, and our ratio to LIGGGHTS. Both codes are bound alike, thread or rank k
+   on core k (mpirun's default; OMP_PLACES=cores OMP_PROC_BIND=close here), and our 1-thread run is also
+   timed on each other core: on a shared VM the cores need not be equal, and the slower one bounds what
+   2 threads can give.
 
 The table goes to stdout and, with --out, to a results file with the date, CPU and compiler. Exit status 1
 when the force check fails. Run it on a quiet machine: every figure is a ratio measured in this one run.
@@ -185,12 +188,17 @@ def force_check(sigran_bed, bed_path, work, tolerance, speed):
             "max_rel_clamped": worst_clamped, "ok": ok}
 
 
-def run_ours(sigran_bed, bed, steps, threads):
+def run_ours(sigran_bed, bed, steps, threads, core=None):
     # Under /usr/bin/time, as each LIGGGHTS rank is: getrusage() inside sigran_bed would report the peak of
     # this Python process too (Linux keeps ru_maxrss across the fork and exec), 40-150 MB more here.
-    env = dict(os.environ, OMP_NUM_THREADS=str(threads), OMP_PROC_BIND="false")
-    cmd = ["/usr/bin/time", "-f", "maxrss_kb %M", sigran_bed, "run", "--bed", bed, "--steps", str(steps),
-           "--warmup", "0", "--threads", str(threads), "--restitution", str(RESTITUTION)]
+    # Bound as mpirun binds LIGGGHTS's ranks (its default for 2 ranks or fewer: one rank per core from core
+    # 0): thread k on core k. Unbound, a 1-thread run lands on either core, and the cores of a shared VM
+    # need not be equal (on the AMD VM of 2026-12-18 core 1 ran both codes 1.35-1.6x slower at times), so
+    # an unbound run compared with a bound LIGGGHTS measured the core, not the code. core: this one core.
+    env = dict(os.environ, OMP_NUM_THREADS=str(threads), OMP_PLACES="cores", OMP_PROC_BIND="close")
+    pin = [] if core is None else ["taskset", "-c", str(core)]
+    cmd = pin + ["/usr/bin/time", "-f", "maxrss_kb %M", sigran_bed, "run", "--bed", bed, "--steps", str(steps),
+                 "--warmup", "0", "--threads", str(threads), "--restitution", str(RESTITUTION)]
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if p.returncode != 0:
         fail("%s failed (exit %d): %s" % (" ".join(cmd), p.returncode, p.stderr.strip()[-2000:]))
@@ -313,12 +321,19 @@ def main():
         out("time step %.4g s, skin %.4g m; pair contacts per particle at rest %.3f" % (dt, skin, 2.0 * fc["pair_contacts"] / n))
         out("| code | threads | particle-steps/s | peak memory (MB) | contacts/particle | vs LIGGGHTS, same threads |")
         out("|---|---|---|---|---|---|")
+        cores = os.cpu_count() or 1
+        per_core = {}  # core -> our 1-thread rates bound there (core 0: the table's 1-thread runs)
         for t in threads:
             ours, lig = [], []
             for _ in range(a.repeats):  # interleaved, so that a drift of the machine hits both
                 ours.append(run_ours(a.sigran_bed, bed, a.steps, t))
                 if not a.skip_liggghts_timing:
                     lig.append(run_lig(work, data, box, n, dt, skin, a.steps, t))
+                if t == 1:  # the other cores, to show whether they are equal (they bound the scaling)
+                    for c in range(1, min(cores, max(threads))):
+                        per_core.setdefault(c, []).append(run_ours(a.sigran_bed, bed, a.steps, 1, core=c)[0])
+            if t == 1:
+                per_core[0] = [r[0] for r in ours]
             o_rate = statistics.median(r[0] for r in ours)
             o_mem = statistics.median(r[1] for r in ours)
             z = ours[-1][2]["contacts_per_particle"]
@@ -336,7 +351,15 @@ def main():
             if t == threads[0]:
                 base_rate = o_rate
             else:
-                out("| SiGran | %d vs %d | %.2fx | | | |" % (t, threads[0], o_rate / base_rate))
+                # Against the sum of the cores' own 1-thread rates too: the most t threads can give on
+                # these cores when they are not equal.
+                used = [statistics.median(per_core[c]) for c in range(t) if c in per_core]
+                ideal = " (%.2f of the %.3g its cores give alone)" % (o_rate / sum(used), sum(used)) if len(used) == t else ""
+                out("| SiGran | %d vs %d | %.2fx%s | | | |" % (t, threads[0], o_rate / base_rate, ideal))
+        for c in sorted(per_core):
+            if c > 0:
+                out("SiGran, 1 thread bound to core %d instead of core 0: %.3g particle-steps/s (%.2fx core 0's)"
+                    % (c, statistics.median(per_core[c]), statistics.median(per_core[c]) / statistics.median(per_core[0])))
     if a.out:
         with open(a.out, "w") as f:
             f.write("\n".join(lines) + "\n")
