@@ -24,7 +24,7 @@ struct PairList {
 };
 
 // A pair that touched at the last force evaluation, with its contact history (forces act on i).
-struct PairContact {
+struct alignas(64) PairContact {  // one cache line each (64 bytes)
   int32_t i = 0, j = 0;  // i < j
   TangentialHistory history;
 };

@@ -17,6 +17,10 @@
 namespace sigran {
 
 namespace {
+// (i, j) as one number in the same order (i, then j; both >= 0): one comparison in the contact merge.
+inline std::uint64_t pair_key(std::int32_t i, std::int32_t j) {
+  return static_cast<std::uint64_t>(static_cast<std::uint32_t>(i)) << 32 | static_cast<std::uint32_t>(j);
+}
 int max_threads() {
 #ifdef _OPENMP
   return omp_get_max_threads();
@@ -303,16 +307,17 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
     TangentialHistory h = c.history;
     d_damping += close_contact(h, v_rel, dt);
   };
+  const bool spill = buf.touched > buf.last;  // some partner above the block (not with one thread)
   // The rest of a touching pair's input, gathered once the batch is full: the scan itself stays free of
   // a data-dependent branch (about a third of the listed pairs touch, in no predictable order).
   auto flush = [&] {
     for (int c = 0; c < b.count; ++c) {
       const std::int32_t i = b.first[c], j = b.second[c];
-      while (next_previous < previous.size() &&
-             (previous[next_previous].i < i || (previous[next_previous].i == i && previous[next_previous].j < j)))
+      const std::uint64_t key = pair_key(i, j);
+      while (next_previous < previous.size() && pair_key(previous[next_previous].i, previous[next_previous].j) < key)
         close(previous[next_previous++]);
       TangentialHistory h;
-      if (next_previous < previous.size() && previous[next_previous].i == i && previous[next_previous].j == j)
+      if (next_previous < previous.size() && pair_key(previous[next_previous].i, previous[next_previous].j) == key)
         h = previous[next_previous++].history;
       const Vec3 dv = velocity[i] - velocity[j];
       const Vec3 s = b.ri[c] * spin[i] + b.rj[c] * spin[j];
@@ -328,7 +333,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
       if constexpr (!OneMaterial) b.set_constants(c, pairs.constants(material[i], material[j]));
     }
     evaluate_batch<OneMaterial, false>(b, one_material);
-    add_batch(buf);
+    spill ? add_batch<true>(buf) : add_batch<false>(buf);
     b.count = 0;
   };
   int count = 0;
@@ -412,14 +417,24 @@ void Simulation::evaluate_batch(ContactBatch& b, const PairConstants& one_materi
     b.hk[c] = h.stiffness;
     b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
     b.fx[c] = out.force.x, b.fy[c] = out.force.y, b.fz[c] = out.force.z;
-    b.nx[c] = out.n_cross_ft.x, b.ny[c] = out.n_cross_ft.y, b.nz[c] = out.n_cross_ft.z;
-    b.tx[c] = out.rolling_torque.x, b.ty[c] = out.rolling_torque.y, b.tz[c] = out.rolling_torque.z;
+    if constexpr (Wall) {
+      b.nx[c] = out.n_cross_ft.x, b.ny[c] = out.n_cross_ft.y, b.nz[c] = out.n_cross_ft.z;
+      b.tx[c] = out.rolling_torque.x, b.ty[c] = out.rolling_torque.y, b.tz[c] = out.rolling_torque.z;
+    } else {
+      // The torques on i and (with the opposite sign) on j, here where the loop is vectorised rather
+      // than in add_batch's scalar loop.
+      const Vec3 on_i = out.rolling_torque - b.ri[c] * out.n_cross_ft;
+      const Vec3 on_j = out.rolling_torque + b.rj[c] * out.n_cross_ft;
+      b.tx[c] = on_i.x, b.ty[c] = on_i.y, b.tz[c] = on_i.z;
+      b.nx[c] = on_j.x, b.ny[c] = on_j.y, b.nz[c] = on_j.z;
+    }
     b.e_sliding[c] = out.dissipated_sliding;
     b.e_rolling[c] = out.dissipated_rolling;
     b.e_damping[c] = out.dissipated_damping;
   }
 }
 
+template <bool Spill>
 void Simulation::add_batch(ThreadBuffers& buf) {
   const ContactBatch& b = *buf.batch;
   // The block's own particles directly, a partner above the block in the buffer (compute_forces).
@@ -440,14 +455,13 @@ void Simulation::add_batch(ThreadBuffers& buf) {
     const std::int32_t i = b.first[c], j = b.second[c];
     next.push_back({i, j, {{b.hfx[c], b.hfy[c], b.hfz[c]}, b.hk[c], {b.hdx[c], b.hdy[c], b.hdz[c]}}});
     const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
-    const Vec3 n_cross_ft{b.nx[c], b.ny[c], b.nz[c]};
-    const Vec3 roll{b.tx[c], b.ty[c], b.tz[c]};
-    const bool own = j < last;  // a select, not a branch
+    const Vec3 torque_i{b.tx[c], b.ty[c], b.tz[c]}, torque_j{b.nx[c], b.ny[c], b.nz[c]};  // evaluate_batch
+    const bool own = !Spill || j < last;  // a select, not a branch
     force[i] += f;
     const std::int32_t js = own ? j : j - last;  // the spill buffers start at the block's end
     (own ? force : spill_force)[js] -= f;
-    torque[i] += roll - b.ri[c] * n_cross_ft;
-    (own ? torque : spill_torque)[js] -= roll + b.rj[c] * n_cross_ft;
+    torque[i] += torque_i;
+    (own ? torque : spill_torque)[js] -= torque_j;
     sliding[i] += 0.5 * b.e_sliding[c];
     (own ? sliding : spill_sliding)[js] += 0.5 * b.e_sliding[c];
     rolling[i] += 0.5 * b.e_rolling[c];

@@ -130,7 +130,8 @@ class Simulation {
     // Pair constants, filled only when the particles are of more than one material.
     alignas(64) double kn[kCapacity], kt[kCapacity], cn[kCapacity], ct[kCapacity], mu_s[kCapacity],
         mu_r[kCapacity];
-    // Outputs: force on i (N), n x F_t (N), rolling torque on i (N m), dissipation this step (J).
+    // Outputs: force on i (N); torques (N m): pairs, on i in t and minus that on j in n; walls, n x F_t
+    // (N) in n and the rolling torque on i in t; dissipation this step (J).
     alignas(64) double fx[kCapacity], fy[kCapacity], fz[kCapacity];
     alignas(64) double nx[kCapacity], ny[kCapacity], nz[kCapacity];
     alignas(64) double tx[kCapacity], ty[kCapacity], tz[kCapacity];
@@ -189,6 +190,9 @@ class Simulation {
   // Wall: contacts of particle i (first) with a wall, d from the wall's nearest point to the centre.
   template <bool OneMaterial, bool Wall>
   void evaluate_batch(ContactBatch& b, const PairConstants& one_material) const;
+  // Spill: some partner of the block is above it (its share goes to the block's buffer); without, no
+  // select per contact (one thread; the top block).
+  template <bool Spill>
   void add_batch(ThreadBuffers& buf);
   template <bool OneMaterial>
   void wall_forces(ThreadBuffers& buf);
