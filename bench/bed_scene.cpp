@@ -1,5 +1,6 @@
 // Preparation of the dense_bed scene: random placement in a tall cloud, pour at E = 1e6 Pa until at rest,
-// stiffness raised to 6.89e10 Pa in stages of at most x1.3 with 600 steps each, relaxation at real values;
+// stiffness raised to 6.89e10 Pa in stages of at most x1.3 with 600 steps each, relaxation at real values
+// until the contact count holds;
 // the bed CSV that caches it (and carries it to LIGGGHTS).
 #include "bed_scene.hpp"
 
@@ -109,7 +110,20 @@ Bed dense_bed_data(const BedSpec& spec, const std::string& cache) {
       std::fprintf(stderr, "\rdense_bed: stiffening, stage %d, E = %.3g Pa   ", stage, youngs);
     });
     std::fprintf(stderr, "\n");
-    pour.run(5000);
+    // Relaxation at real stiffness. The stiffening leaves the bed ringing, and at gravity's nanometre
+    // overlaps a ringing bed's contacts open and shut: the 100 000-bead bed of 2026-12-15/18 was cut
+    // after 5 000 steps with 0.72 contacts per bead; 20 000 steps more brought it to 4.3 (and its
+    // force loop to 4x the work). Rounds of 5 000 steps until the contact count moves by less than 2 %
+    // over a round (40 000 steps at most).
+    std::size_t contacts = 0;
+    for (int round = 1; round <= 8; ++round) {
+      pour.run(5000);
+      const std::size_t now = pour.contact_count();
+      std::fprintf(stderr, "dense_bed: relaxing at real stiffness, %d steps, %zu contacts\n", 5000 * round, now);
+      const double change = std::fabs(static_cast<double>(now) - static_cast<double>(contacts));
+      if (round > 1 && change < 0.02 * static_cast<double>(now)) break;
+      contacts = now;
+    }
     const EnergyReport e = pour.energy_report();
     std::fprintf(stderr, "dense_bed: prepared, E_kin / released = %.2e, %zu contacts\n",
                  e.now.kinetic() / e.books.gravity_work, pour.contact_count());
