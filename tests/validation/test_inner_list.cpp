@@ -90,3 +90,21 @@ TEST(ScanWalk, RowsAndEntriesGiveTheSameBytes) {
   EXPECT_GT(rows.list_builds(), 3u);
   EXPECT_GT(rows.contact_count(), rows.particles.size());  // a settled bed at the end
 }
+
+// Prefetching the partners' data (Simulation::prefetch_partners) only asks the memory for lines early:
+// on or off, the same bytes through settling, books included.
+TEST(Prefetch, OnAndOffGiveTheSameBytes) {
+  Simulation on = test::settling_box(), off = test::settling_box();
+  on.prefetch_partners = Simulation::Prefetch::On;
+  off.prefetch_partners = Simulation::Prefetch::Off;
+  for (int chunk = 0; chunk < 14; ++chunk) {
+    on.run(1000);
+    off.run(1000);
+    ASSERT_TRUE(same_bytes(on.particles.position, off.particles.position)) << on.step_count();
+    ASSERT_TRUE(same_bytes(on.particles.velocity, off.particles.velocity)) << on.step_count();
+    ASSERT_TRUE(same_bytes(on.particles.angular_velocity, off.particles.angular_velocity));
+  }
+  EXPECT_EQ(on.energy_report().books.damping, off.energy_report().books.damping);
+  EXPECT_EQ(on.energy_report().books.sliding, off.energy_report().books.sliding);
+  EXPECT_GT(on.contact_count(), on.particles.size());  // a settled bed at the end
+}

@@ -17,6 +17,8 @@
 namespace sigran {
 
 namespace {
+constexpr int kPrefetchAhead = 8;  // contacts ahead in a batch whose partner's data is requested
+constexpr double kPrefetchFromBytes = 32e6;  // Prefetch::Automatic: from this estimated step working set
 // (i, j) as one number in the same order (i, then j; both >= 0): one comparison in the contact merge.
 inline std::uint64_t pair_key(std::int32_t i, std::int32_t j) {
   return static_cast<std::uint64_t>(static_cast<std::uint32_t>(i)) << 32 | static_cast<std::uint32_t>(j);
@@ -275,7 +277,7 @@ void Simulation::rebuild_lists() {
   for (std::size_t w = 0; w < walls.size(); ++w) wall_position_at_build_[w] = walls[w].center;
 }
 
-template <bool Periodic, bool OneMaterial>
+template <bool Periodic, bool OneMaterial, bool Prefetch>
 void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous) {
   const Particles& p = particles;
   const PairList& list = scanned_list();
@@ -313,6 +315,12 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
   auto flush = [&] {
     for (int c = 0; c < b.count; ++c) {
       const std::int32_t i = b.first[c], j = b.second[c];
+      // The partner a few contacts on: its velocity and spin are often not in the level-2 cache (at 100 000
+      // beads the step touches ~57 MB) and its index is known already.
+      if (Prefetch && c + kPrefetchAhead < b.count) {
+        __builtin_prefetch(&velocity[b.second[c + kPrefetchAhead]]);
+        __builtin_prefetch(&spin[b.second[c + kPrefetchAhead]]);
+      }
       const std::uint64_t key = pair_key(i, j);
       while (next_previous < previous.size() && pair_key(previous[next_previous].i, previous[next_previous].j) < key)
         close(previous[next_previous++]);
@@ -333,7 +341,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
       if constexpr (!OneMaterial) b.set_constants(c, pairs.constants(material[i], material[j]));
     }
     evaluate_batch<OneMaterial, false>(b, one_material);
-    spill ? add_batch<true>(buf) : add_batch<false>(buf);
+    spill ? add_batch<true, Prefetch>(buf) : add_batch<false, Prefetch>(buf);
     b.count = 0;
   };
   int count = 0;
@@ -434,7 +442,7 @@ void Simulation::evaluate_batch(ContactBatch& b, const PairConstants& one_materi
   }
 }
 
-template <bool Spill>
+template <bool Spill, bool Prefetch>
 void Simulation::add_batch(ThreadBuffers& buf) {
   const ContactBatch& b = *buf.batch;
   // The block's own particles directly, a partner above the block in the buffer (compute_forces).
@@ -453,6 +461,11 @@ void Simulation::add_batch(ThreadBuffers& buf) {
   double d_sliding = 0.0, d_rolling = 0.0, d_damping = 0.0;
   for (int c = 0; c < b.count; ++c) {
     const std::int32_t i = b.first[c], j = b.second[c];
+    if (Prefetch && c + kPrefetchAhead < b.count) {  // as in the gather (pair_forces)
+      const std::int32_t ahead = b.second[c + kPrefetchAhead];
+      __builtin_prefetch(Spill && ahead >= last ? &spill_force[ahead - last] : &force[ahead], 1);
+      __builtin_prefetch(Spill && ahead >= last ? &spill_torque[ahead - last] : &torque[ahead], 1);
+    }
     next.push_back({i, j, {{b.hfx[c], b.hfy[c], b.hfz[c]}, b.hk[c], {b.hdx[c], b.hdy[c], b.hdz[c]}}});
     const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
     const Vec3 torque_i{b.tx[c], b.ty[c], b.tz[c]}, torque_j{b.nx[c], b.ny[c], b.nz[c]};  // evaluate_batch
@@ -605,6 +618,11 @@ void Simulation::compute_forces() {
   if (block_start_.size() != static_cast<std::size_t>(team_) + 1 || block_start_.back() != n) balance_blocks();
   PairContacts& contacts = lists_.contacts;
   if (contacts.starts != block_start_) contacts.assign(contacts.gathered(), block_start_);
+  // Prefetching the partners' data pays where the step's working set is far beyond the last-level cache
+  // and costs where it is not (measured: 100 000 settled beads, ~57 MB, 1.07x; 20 000, ~12 MB, 0.93x).
+  const double step_bytes = 240.0 * static_cast<double>(n) + 2.0 * sizeof(PairContact) * static_cast<double>(contacts_);
+  prefetch_now_ = prefetch_partners == Prefetch::Automatic ? step_bytes > kPrefetchFromBytes
+                                                           : prefetch_partners == Prefetch::On;
   if (!scan_rows_valid_) {
     const PairList& list = scanned_list();
     scan_rows_.resize(list.neighbors.size());
@@ -654,10 +672,17 @@ void Simulation::compute_forces() {
       std::vector<PairContact>& segment = lists_.contacts.segments[block];
       buf.contacts_now.clear();
       const bool one_material = particle_material_ >= 0;
-      if (periodic)
-        one_material ? pair_forces<true, true>(buf, segment) : pair_forces<true, false>(buf, segment);
-      else
-        one_material ? pair_forces<false, true>(buf, segment) : pair_forces<false, false>(buf, segment);
+      if (prefetch_now_) {
+        if (periodic)
+          one_material ? pair_forces<true, true, true>(buf, segment) : pair_forces<true, false, true>(buf, segment);
+        else
+          one_material ? pair_forces<false, true, true>(buf, segment) : pair_forces<false, false, true>(buf, segment);
+      } else {
+        if (periodic)
+          one_material ? pair_forces<true, true, false>(buf, segment) : pair_forces<true, false, false>(buf, segment);
+        else
+          one_material ? pair_forces<false, true, false>(buf, segment) : pair_forces<false, false, false>(buf, segment);
+      }
       segment.swap(buf.contacts_now);
       one_material ? wall_forces<true>(buf) : wall_forces<false>(buf);
     }

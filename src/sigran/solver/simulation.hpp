@@ -47,6 +47,12 @@ class Simulation {
   // the same order either way, so the same bytes; the other two settings are there to show that.
   enum class ScanWalk { Automatic, Rows, Entries };
   ScanWalk scan_walk = ScanWalk::Automatic;
+  // Software prefetch of the partners' velocity, spin, force and torque a few contacts ahead in the
+  // force loop: a help where the step's data are far beyond the last-level cache, a cost where they fit.
+  // Automatic: on from an estimated 32 MB per step (240 B per bead and two contact lists). It changes no
+  // result (the same bytes either way).
+  enum class Prefetch { Automatic, On, Off };
+  Prefetch prefetch_partners = Prefetch::Automatic;
 
   // Checks the set-up, fixes the time step, builds the lists and computes the forces at t = 0.
   // Throws std::invalid_argument with a readable reason. May be called again after appending particles
@@ -185,14 +191,14 @@ class Simulation {
   bool lists_need_rebuild() const;
   void rebuild_lists();
   void compute_forces();
-  template <bool Periodic, bool OneMaterial>
+  template <bool Periodic, bool OneMaterial, bool Prefetch>
   void pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous);
   // Wall: contacts of particle i (first) with a wall, d from the wall's nearest point to the centre.
   template <bool OneMaterial, bool Wall>
   void evaluate_batch(ContactBatch& b, const PairConstants& one_material) const;
   // Spill: some partner of the block is above it (its share goes to the block's buffer); without, no
   // select per contact (one thread; the top block).
-  template <bool Spill>
+  template <bool Spill, bool Prefetch>
   void add_batch(ThreadBuffers& buf);
   template <bool OneMaterial>
   void wall_forces(ThreadBuffers& buf);
@@ -232,6 +238,7 @@ class Simulation {
   std::uint64_t list_builds_ = 0;
   std::size_t contacts_ = 0;
   bool initialised_ = false;
+  bool prefetch_now_ = false;  // this step's force loop prefetches (compute_forces, from prefetch_partners)
   bool kick_pending_ = false;  // advance() left the closing half kick to the next pass (not saved: save() refuses it)
   void require_complete(const char* what) const;
   bool automatic_time_step_ = false;
