@@ -17,7 +17,7 @@
 namespace sigran {
 
 namespace {
-constexpr int kPrefetchAhead = 8;  // contacts ahead in a batch whose partner's data is requested
+constexpr int kPrefetchAhead = 16;  // contacts ahead in a batch whose partner's data is requested
 constexpr double kPrefetchFromBytes = 32e6;  // Prefetch::Automatic: from this estimated step working set
 // (i, j) as one number in the same order (i, then j; both >= 0): one comparison in the contact merge.
 inline std::uint64_t pair_key(std::int32_t i, std::int32_t j) {
