@@ -112,8 +112,8 @@ Bed dense_bed_data(const BedSpec& spec, const std::string& cache) {
     std::fprintf(stderr, "\n");
     // Relaxation at real stiffness. The stiffening leaves the bed ringing, and at gravity's nanometre
     // overlaps a ringing bed's contacts open and shut: the 100 000-bead bed of 2026-12-15/18 was cut
-    // after 5 000 steps with 0.72 contacts per bead; 20 000 steps more brought it to 4.3 (and its
-    // force loop to 4x the work). Rounds of 5 000 steps until the contact count moves by less than 2 %
+    // after 5 000 steps with 0.72 contacts per bead; 20 000 steps more brought it to 4.3, 40 000 to
+    // 4.5 (six times the contacts the force loop evaluates). Rounds of 5 000 steps until the contact count moves by less than 2 %
     // over a round (40 000 steps at most).
     std::size_t contacts = 0;
     for (int round = 1; round <= 8; ++round) {

@@ -193,8 +193,9 @@ def run_ours(sigran_bed, bed, steps, threads, core=None):
     # this Python process too (Linux keeps ru_maxrss across the fork and exec), 40-150 MB more here.
     # Bound as mpirun binds LIGGGHTS's ranks (its default for 2 ranks or fewer: one rank per core from core
     # 0): thread k on core k. Unbound, a 1-thread run lands on either core, and the cores of a shared VM
-    # need not be equal (on the AMD VM of 2026-12-18 core 1 ran both codes 1.35-1.6x slower at times), so
-    # an unbound run compared with a bound LIGGGHTS measured the core, not the code. core: this one core.
+    # need not be equal (on the AMD VM of 2026-12-18 core 1 ran both codes at 0.65-0.9x of core 0's speed
+    # in one hour, 1.05-1.34x in another), so an unbound run compared with a bound LIGGGHTS measured the
+    # core, not the code. core: this one core.
     env = dict(os.environ, OMP_NUM_THREADS=str(threads), OMP_PLACES="cores", OMP_PROC_BIND="close")
     pin = [] if core is None else ["taskset", "-c", str(core)]
     cmd = pin + ["/usr/bin/time", "-f", "maxrss_kb %M", sigran_bed, "run", "--bed", bed, "--steps", str(steps),

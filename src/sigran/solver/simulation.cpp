@@ -619,7 +619,7 @@ void Simulation::compute_forces() {
   PairContacts& contacts = lists_.contacts;
   if (contacts.starts != block_start_) contacts.assign(contacts.gathered(), block_start_);
   // Prefetching the partners' data pays where the step's working set is far beyond the last-level cache
-  // and costs where it is not (measured: 100 000 settled beads, ~57 MB, 1.07x; 20 000, ~12 MB, 0.93x).
+  // and costs where it is not (measured: 100 000 settled beads, ~57 MB, 1.06-1.09x; 20 000, ~12 MB, 0.93-0.95x).
   const double step_bytes = 240.0 * static_cast<double>(n) + 2.0 * sizeof(PairContact) * static_cast<double>(contacts_);
   prefetch_now_ = prefetch_partners == Prefetch::Automatic ? step_bytes > kPrefetchFromBytes
                                                            : prefetch_partners == Prefetch::On;
@@ -672,17 +672,13 @@ void Simulation::compute_forces() {
       std::vector<PairContact>& segment = lists_.contacts.segments[block];
       buf.contacts_now.clear();
       const bool one_material = particle_material_ >= 0;
-      if (prefetch_now_) {
+      auto evaluate = [&]<bool Prefetch>() {
         if (periodic)
-          one_material ? pair_forces<true, true, true>(buf, segment) : pair_forces<true, false, true>(buf, segment);
+          one_material ? pair_forces<true, true, Prefetch>(buf, segment) : pair_forces<true, false, Prefetch>(buf, segment);
         else
-          one_material ? pair_forces<false, true, true>(buf, segment) : pair_forces<false, false, true>(buf, segment);
-      } else {
-        if (periodic)
-          one_material ? pair_forces<true, true, false>(buf, segment) : pair_forces<true, false, false>(buf, segment);
-        else
-          one_material ? pair_forces<false, true, false>(buf, segment) : pair_forces<false, false, false>(buf, segment);
-      }
+          one_material ? pair_forces<false, true, Prefetch>(buf, segment) : pair_forces<false, false, Prefetch>(buf, segment);
+      };
+      prefetch_now_ ? evaluate.template operator()<true>() : evaluate.template operator()<false>();
       segment.swap(buf.contacts_now);
       one_material ? wall_forces<true>(buf) : wall_forces<false>(buf);
     }
