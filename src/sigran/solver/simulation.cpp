@@ -320,6 +320,8 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
       if (Prefetch && c + kPrefetchAhead < b.count) {
         __builtin_prefetch(&velocity[b.second[c + kPrefetchAhead]]);
         __builtin_prefetch(&spin[b.second[c + kPrefetchAhead]]);
+        __builtin_prefetch(&inv_mass[b.second[c + kPrefetchAhead]]);
+        __builtin_prefetch(&inv_inertia[b.second[c + kPrefetchAhead]]);
       }
       const std::uint64_t key = pair_key(i, j);
       while (next_previous < previous.size() && pair_key(previous[next_previous].i, previous[next_previous].j) < key)
@@ -465,6 +467,8 @@ void Simulation::add_batch(ThreadBuffers& buf) {
       const std::int32_t ahead = b.second[c + kPrefetchAhead];
       __builtin_prefetch(Spill && ahead >= last ? &spill_force[ahead - last] : &force[ahead], 1);
       __builtin_prefetch(Spill && ahead >= last ? &spill_torque[ahead - last] : &torque[ahead], 1);
+      __builtin_prefetch(Spill && ahead >= last ? &spill_sliding[ahead - last] : &sliding[ahead], 1);
+      __builtin_prefetch(Spill && ahead >= last ? &spill_rolling[ahead - last] : &rolling[ahead], 1);
     }
     next.push_back({i, j, {{b.hfx[c], b.hfy[c], b.hfz[c]}, b.hk[c], {b.hdx[c], b.hdy[c], b.hdz[c]}}});
     const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
