@@ -121,7 +121,7 @@ class Simulation {
   // chains of many contacts overlap (one contact at a time, the law was bound by their latency: about
   // 50 ns per contact); the results are added to the buffers in the scan's order afterwards.
   struct ContactBatch {
-    static constexpr int kCapacity = 128;  // ~50 KB: stays in the level-2 cache between the three passes
+    static constexpr int kCapacity = 256;  // ~100 KB: stays in the level-2 cache between the three passes
     int count = 0;
     alignas(64) std::int32_t first[kCapacity], second[kCapacity];  // i < j
     // Inputs: centre offset x_i - x_j (m), radii (m), v_i - v_j (m/s), R_i w_i + R_j w_j (m/s), w_i - w_j,
