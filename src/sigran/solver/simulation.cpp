@@ -18,6 +18,8 @@ namespace sigran {
 
 namespace {
 constexpr int kPrefetchAhead = 16;  // contacts ahead in a batch whose partner's data is requested
+// Contacts ahead in the last step's list (settled 100k bed: 1.01-1.06x over none; 16, 32, 128 no better).
+constexpr std::size_t kHistoryAhead = 64;
 constexpr double kPrefetchFromBytes = 32e6;  // Prefetch::Automatic: from this estimated step working set
 // (i, j) as one number in the same order (i, then j; both >= 0): one comparison in the contact merge.
 inline std::uint64_t pair_key(std::int32_t i, std::int32_t j) {
@@ -323,6 +325,9 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
         __builtin_prefetch(&inv_mass[b.second[c + kPrefetchAhead]]);
         __builtin_prefetch(&inv_inertia[b.second[c + kPrefetchAhead]]);
       }
+      // The last step's contacts are read in order, but at ~60 ns per contact the hardware's stream
+      // prefetch runs too few lines ahead of a read from memory.
+      if (Prefetch && next_previous + kHistoryAhead < previous.size()) __builtin_prefetch(&previous[next_previous + kHistoryAhead]);
       const std::uint64_t key = pair_key(i, j);
       while (next_previous < previous.size() && pair_key(previous[next_previous].i, previous[next_previous].j) < key)
         close(previous[next_previous++]);
