@@ -20,6 +20,7 @@ namespace {
 constexpr int kPrefetchAhead = 16;  // contacts ahead in a batch whose partner's data is requested
 // Contacts ahead in the last step's list (settled 100k bed: 1.01-1.06x over none; 16, 32, 128 no better).
 constexpr std::size_t kHistoryAhead = 64;
+constexpr std::size_t kHistoryWriteAhead = 32;  // contacts ahead in this step's (64: no better)
 constexpr double kPrefetchFromBytes = 32e6;  // Prefetch::Automatic: from this estimated step working set
 // (i, j) as one number in the same order (i, then j; both >= 0): one comparison in the contact merge.
 inline std::uint64_t pair_key(std::int32_t i, std::int32_t j) {
@@ -475,6 +476,10 @@ void Simulation::add_batch(ThreadBuffers& buf) {
       __builtin_prefetch(Spill && ahead >= last ? &spill_sliding[ahead - last] : &sliding[ahead], 1);
       __builtin_prefetch(Spill && ahead >= last ? &spill_rolling[ahead - last] : &rolling[ahead], 1);
     }
+    // This step's list is written in order to memory far beyond the cache: its lines requested ahead
+    // for writing (1.02-1.04x at 100k), not left to the read a plain store makes first.
+    if (Prefetch && next.size() + kHistoryWriteAhead < next.capacity())
+      __builtin_prefetch(next.data() + next.size() + kHistoryWriteAhead, 1);
     next.push_back({i, j, {{b.hfx[c], b.hfy[c], b.hfz[c]}, b.hk[c], {b.hdx[c], b.hdy[c], b.hdz[c]}}});
     const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
     const Vec3 torque_i{b.tx[c], b.ty[c], b.tz[c]}, torque_j{b.nx[c], b.ny[c], b.nz[c]};  // evaluate_batch
