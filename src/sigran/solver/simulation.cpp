@@ -300,7 +300,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
   const Domain box = domain;
   const int m0 = std::max(particle_material_, 0);
   const PairConstants& one_material = pairs.constants(m0, m0);
-  ContactBatch& b = *buf.batch;
+  PairBatch<Prefetch>& b = buf.batch.pairs<Prefetch>();
   // The block's contacts of the last step, sorted by (i, j) as the scan meets the pairs: merged with the
   // pairs found touching now. One that is not met again has opened.
   std::size_t next_previous = 0;
@@ -366,7 +366,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
     b.dx[count] = d.x, b.dy[count] = d.y, b.dz[count] = d.z;
     b.ri[count] = ri, b.rj[count] = rj;
     count += touching ? 1 : 0;
-    if (count == ContactBatch::kCapacity) {
+    if (count == PairBatch<Prefetch>::kCapacity) {
       b.count = count;
       flush();
       touching_pairs += static_cast<std::size_t>(count);
@@ -395,8 +395,8 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
   buf.d_damping += d_damping;
 }
 
-template <bool OneMaterial, bool Wall>
-void Simulation::evaluate_batch(ContactBatch& b, const PairConstants& one_material) const {
+template <bool OneMaterial, bool Wall, class Batch>
+void Simulation::evaluate_batch(Batch& b, const PairConstants& one_material) const {
   const double dt = time_step;
   const int count = b.count;
   // The one material's constants as scalars: a struct copied inside the loop stops the vectoriser.
@@ -452,7 +452,7 @@ void Simulation::evaluate_batch(ContactBatch& b, const PairConstants& one_materi
 
 template <bool Spill, bool Prefetch>
 void Simulation::add_batch(ThreadBuffers& buf) {
-  const ContactBatch& b = *buf.batch;
+  const PairBatch<Prefetch>& b = buf.batch.pairs<Prefetch>();
   // The block's own particles directly, a partner above the block in the buffer (compute_forces).
   Particles& p = particles;
   Vec3* __restrict__ force = p.force.data();

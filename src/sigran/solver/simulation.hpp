@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <type_traits>
 #include <vector>
 
 #include "sigran/core/domain.hpp"
@@ -120,8 +121,13 @@ class Simulation {
   // then runs over it as one loop that the compiler vectorises, so that the long square-root and division
   // chains of many contacts overlap (one contact at a time, the law was bound by their latency: about
   // 50 ns per contact); the results are added to the buffers in the scan's order afterwards.
-  struct ContactBatch {
-    static constexpr int kCapacity = 256;  // ~100 KB: stays in the level-2 cache between the three passes
+  // Capacity: 128 contacts (~50 KB) where the step's data mostly fit the cache; 256 (~100 KB) where the
+  // partners are prefetched (half as many batch starts, whose first contacts wait for memory): settled
+  // 100 000-bead bed 1.06x with 256; 20 000 beads 0.94-0.99x with 256 (the arrays' 2 KB stride puts twice
+  // as many of them on each level-1 set); 512 is 0.5x (4 KB apart, all on the same sets).
+  template <int Capacity>
+  struct ContactBatchOf {
+    static constexpr int kCapacity = Capacity;
     int count = 0;
     alignas(64) std::int32_t first[kCapacity], second[kCapacity];  // i < j
     // Inputs: centre offset x_i - x_j (m), radii (m), v_i - v_j (m/s), R_i w_i + R_j w_j (m/s), w_i - w_j,
@@ -153,15 +159,28 @@ class Simulation {
     }
   };
 
-  // Owns a thread's batch; scratch only, so a copied simulation gets a fresh one of its own.
+  using ContactBatch = ContactBatchOf<128>;
+  using LargeContactBatch = ContactBatchOf<256>;
+  template <bool Prefetch>
+  using PairBatch = std::conditional_t<Prefetch, LargeContactBatch, ContactBatch>;
+
+  // Owns a thread's batches; scratch only, so a copied simulation gets fresh ones of its own.
   struct ScratchBatch {
     std::unique_ptr<ContactBatch> batch = std::make_unique<ContactBatch>();
+    std::unique_ptr<LargeContactBatch> large = std::make_unique<LargeContactBatch>();
     ScratchBatch() = default;
     ScratchBatch(const ScratchBatch&) : ScratchBatch() {}
     ScratchBatch& operator=(const ScratchBatch&) { return *this; }
     ScratchBatch(ScratchBatch&&) noexcept = default;
     ScratchBatch& operator=(ScratchBatch&&) noexcept = default;
     ContactBatch& operator*() const { return *batch; }
+    template <bool Prefetch>
+    PairBatch<Prefetch>& pairs() const {
+      if constexpr (Prefetch)
+        return *large;
+      else
+        return *batch;
+    }
   };
 
   struct alignas(64) ThreadBuffers {
@@ -194,8 +213,8 @@ class Simulation {
   template <bool Periodic, bool OneMaterial, bool Prefetch>
   void pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous);
   // Wall: contacts of particle i (first) with a wall, d from the wall's nearest point to the centre.
-  template <bool OneMaterial, bool Wall>
-  void evaluate_batch(ContactBatch& b, const PairConstants& one_material) const;
+  template <bool OneMaterial, bool Wall, class Batch>
+  void evaluate_batch(Batch& b, const PairConstants& one_material) const;
   // Spill: some partner of the block is above it (its share goes to the block's buffer); without, no
   // select per contact (one thread; the top block).
   template <bool Spill, bool Prefetch>
