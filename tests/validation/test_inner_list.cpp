@@ -91,8 +91,10 @@ TEST(ScanWalk, RowsAndEntriesGiveTheSameBytes) {
   EXPECT_GT(rows.contact_count(), rows.particles.size());  // a settled bed at the end
 }
 
-// Prefetching the partners' data (Simulation::prefetch_partners) only asks the memory for lines early:
-// on or off, the same bytes through settling, books included.
+// Prefetching the partners' data (Simulation::prefetch_partners) only asks the memory for lines early,
+// and the batches it goes with (256 contacts, not 128) only cut the same scan elsewhere: on or off, the
+// same bytes through settling, books included (more contacts than the 900 beads at the end: several
+// batches of either size per block).
 TEST(Prefetch, OnAndOffGiveTheSameBytes) {
   Simulation on = test::settling_box(), off = test::settling_box();
   on.prefetch_partners = Simulation::Prefetch::On;

@@ -633,7 +633,8 @@ void Simulation::compute_forces() {
   PairContacts& contacts = lists_.contacts;
   if (contacts.starts != block_start_) contacts.assign(contacts.gathered(), block_start_);
   // Prefetching the partners' data pays where the step's working set is far beyond the last-level cache
-  // and costs where it is not (measured: 100 000 settled beads, ~57 MB, 1.06-1.09x; 20 000, ~12 MB, 0.93-0.95x).
+  // and costs where it is not (measured with the batch size that goes with each: 100 000 settled beads,
+  // ~57 MB, 1.18x over the build before this session's prefetches; 20 000, ~12 MB, 0.93x).
   const double step_bytes = 240.0 * static_cast<double>(n) + 2.0 * sizeof(PairContact) * static_cast<double>(contacts_);
   prefetch_now_ = prefetch_partners == Prefetch::Automatic ? step_bytes > kPrefetchFromBytes
                                                            : prefetch_partners == Prefetch::On;

@@ -48,10 +48,11 @@ class Simulation {
   // the same order either way, so the same bytes; the other two settings are there to show that.
   enum class ScanWalk { Automatic, Rows, Entries };
   ScanWalk scan_walk = ScanWalk::Automatic;
-  // Software prefetch of the partners' velocity, spin, force and torque a few contacts ahead in the
-  // force loop: a help where the step's data are far beyond the last-level cache, a cost where they fit.
-  // Automatic: on from an estimated 32 MB per step (240 B per bead and two contact lists). It changes no
-  // result (the same bytes either way).
+  // Software prefetch in the force loop, a few contacts ahead: the partners' velocity, spin, inverse mass
+  // and inertia, force, torque and dissipation books, the last step's contact list (read) and this step's
+  // (written); with it, batches of 256 contacts instead of 128. A help where the step's data are far
+  // beyond the last-level cache, a cost where they fit. Automatic: on from an estimated 32 MB per step
+  // (240 B per bead and two contact lists). It changes no result (the same bytes either way).
   enum class Prefetch { Automatic, On, Off };
   Prefetch prefetch_partners = Prefetch::Automatic;
 
