@@ -93,8 +93,8 @@ TEST(ScanWalk, RowsAndEntriesGiveTheSameBytes) {
 
 // Prefetching the partners' data (Simulation::prefetch_partners) only asks the memory for lines early,
 // and the batches it goes with (256 contacts, not 128) only cut the same scan elsewhere: on or off, the
-// same bytes through settling, books included (more contacts than the 900 beads at the end: several
-// batches of either size per block).
+// same bytes through settling, books included (more than 512 pair contacts at the end: more than one
+// batch of either size).
 TEST(Prefetch, OnAndOffGiveTheSameBytes) {
   Simulation on = test::settling_box(), off = test::settling_box();
   on.prefetch_partners = Simulation::Prefetch::On;
@@ -109,4 +109,5 @@ TEST(Prefetch, OnAndOffGiveTheSameBytes) {
   EXPECT_EQ(on.energy_report().books.damping, off.energy_report().books.damping);
   EXPECT_EQ(on.energy_report().books.sliding, off.energy_report().books.sliding);
   EXPECT_GT(on.contact_count(), on.particles.size());  // a settled bed at the end
+  EXPECT_GT(on.neighbors().contacts.size(), 2u * 256u);
 }

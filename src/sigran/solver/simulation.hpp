@@ -124,7 +124,7 @@ class Simulation {
   // 50 ns per contact); the results are added to the buffers in the scan's order afterwards.
   // Capacity: 128 contacts (~50 KB) where the step's data mostly fit the cache; 256 (~100 KB) where the
   // partners are prefetched (half as many batch starts, whose first contacts wait for memory): settled
-  // 100 000-bead bed 1.06x with 256; 20 000 beads 0.94-0.99x with 256 (the arrays' 2 KB stride puts twice
+  // 100 000-bead bed 1.06x with 256; 20 000 beads 0.90-0.99x with 256 (the arrays' 2 KB stride puts twice
   // as many of them on each level-1 set); 512 is 0.5x (4 KB apart, all on the same sets).
   template <int Capacity>
   struct ContactBatchOf {
