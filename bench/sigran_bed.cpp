@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -65,6 +66,7 @@ int main(int argc, char** argv) {
   std::size_t count = 20000;
   std::string out_path, bed_path, checkpoint_path, state_path;
   bool unsorted = false;
+  sigran::Simulation::SpatialOrder order = sigran::Simulation::SpatialOrder::Fine;
   bool skin_list_only = false;
   double inner_fraction = -1.0;  // < 0: the simulation's default
   double box_x = 0.055, box_y = 0.055, restitution = 0.16, rolling_friction = 5e-6;
@@ -99,6 +101,13 @@ int main(int argc, char** argv) {
                   "CSV of the final state (x,y,z,vx,vy,vz,wx,wy,wz per bead, 17 digits), to compare builds");
   run->add_flag("--unsorted", unsorted,
                 "keep the bed file's particle order (no spatial sort before the run)");
+  run->add_option("--order", order,
+                  "the spatial sort's order: fine (fine cells, longest extent slowest) or grid (the neighbour "
+                  "grid's cells, z slowest, as the direct shear test sorts)")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, sigran::Simulation::SpatialOrder>{{"fine", sigran::Simulation::SpatialOrder::Fine},
+                                                                  {"grid", sigran::Simulation::SpatialOrder::Grid}},
+          CLI::ignore_case));
   run->add_option("--inner-fraction", inner_fraction,
                   "the inner list's gap as a fraction of the skin (Simulation::inner_skin_fraction), to tune it")
       ->check(CLI::Range(0.0, 1.0));
@@ -163,10 +172,11 @@ int main(int argc, char** argv) {
     if (inner_fraction >= 0.0) sim.inner_skin_fraction = inner_fraction;
     sim.initialise();
     // As a direct shear test does with its sample (and LIGGGHTS with its atoms): neighbours in space
-    // become neighbours in memory. --unsorted keeps the bed file's order, to measure what that buys.
+    // become neighbours in memory; a bed at rest in the order that keeps partners closest (--order).
+    // --unsorted keeps the bed file's order, to measure what that buys.
     std::vector<std::int32_t> slot(sim.particles.size());  // bed row -> simulation index
     for (std::size_t i = 0; i < slot.size(); ++i) slot[i] = static_cast<std::int32_t>(i);
-    if (!unsorted) slot = sim.sort_spatially();
+    if (!unsorted) slot = sim.sort_spatially(order);
     sim.run(static_cast<std::uint64_t>(warmup));
     const auto t0 = std::chrono::steady_clock::now();
     sim.run(static_cast<std::uint64_t>(steps));

@@ -1,9 +1,11 @@
-// The spatial sort (Simulation::sort_spatially) changes where particles sit in memory, not the physics:
+// The spatial sort (Simulation::sort_spatially, both orders) changes where particles sit in memory, not the physics:
 // a shaken, polydisperse box with walls, gravity, friction, rolling resistance and contact history, run
 // once as it is and once renumbered midway, ends in the same state (up to the renumbering) within the
 // rounding that the changed order of the force sums brings, and keeps the same energy books.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -15,11 +17,12 @@
 using namespace sigran;
 
 
-TEST(SpatialSort, RenumberedRunEndsInTheSameState) {
+namespace {
+void renumbered_run_ends_in_the_same_state(Simulation::SpatialOrder order) {
   Simulation plain = test::settling_box();
   plain.run(12000);  // contacts formed, histories loaded, the gas settling onto the floor
   Simulation sorted = plain;
-  const std::vector<std::int32_t> new_of_old = sorted.sort_spatially();
+  const std::vector<std::int32_t> new_of_old = sorted.sort_spatially(order);
   ASSERT_EQ(new_of_old.size(), plain.particles.size());
   std::size_t moved = 0;
   for (std::size_t i = 0; i < new_of_old.size(); ++i) moved += new_of_old[i] != static_cast<std::int32_t>(i);
@@ -49,29 +52,88 @@ TEST(SpatialSort, RenumberedRunEndsInTheSameState) {
   EXPECT_NEAR(a.damping, b.damping, 1e-9 * std::fabs(a.damping));
   EXPECT_NEAR(a.rolling, b.rolling, 1e-9 * std::fabs(a.rolling) + 1e-30);
 }
+}  // namespace
+
+TEST(SpatialSort, RenumberedRunEndsInTheSameState) { renumbered_run_ends_in_the_same_state(Simulation::SpatialOrder::Grid); }
+
+TEST(SpatialSort, FineOrderRunEndsInTheSameState) { renumbered_run_ends_in_the_same_state(Simulation::SpatialOrder::Fine); }
+
+// The fine order is what simulation.hpp says: cells of one mean diameter plus the skin, walked with the
+// particles' longest extent slowest and their shortest fastest. A bed settled in a cube is wide and low,
+// so z (the shortest) must vary fastest; the walk's cell triple never decreases.
+TEST(SpatialSort, FineOrderWalksTheLongestExtentSlowest) {
+  Simulation sim = test::settling_box();
+  sim.run(12000);
+  sim.sort_spatially(Simulation::SpatialOrder::Fine);
+  const Particles& p = sim.particles;
+  Vec3 lo = p.position[0], hi = p.position[0];
+  double diameters = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], p.position[i][k]), hi[k] = std::max(hi[k], p.position[i][k]);
+    diameters += 2.0 * p.radius[i];
+  }
+  const double cell = diameters / static_cast<double>(p.size()) + sim.skin;
+  int slow = hi[0] - lo[0] >= hi[1] - lo[1] ? 0 : 1, mid = 1 - slow;
+  ASSERT_LT(hi[2] - lo[2], std::min(hi[0] - lo[0], hi[1] - lo[1])) << "the settled bed should be lower than wide";
+  auto cells = [&](std::size_t i) {
+    auto c = [&](int k) { return static_cast<long>(std::floor((p.position[i][k] - lo[k]) / cell)); };
+    return std::array<long, 3>{c(slow), c(mid), c(2)};
+  };
+  std::size_t slow_steps = 0;
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    ASSERT_LE(cells(i - 1), cells(i)) << "particle " << i;
+    slow_steps += cells(i - 1)[0] != cells(i)[0];
+  }
+  // Several cells along the slowest axis, each entered once.
+  EXPECT_EQ(static_cast<long>(slow_steps), cells(p.size() - 1)[0] - cells(0)[0]);
+  EXPECT_GT(slow_steps, 4u);
+}
+
+// The axes are ranked by extent, not taken in x, y, z order: a lattice long in z, middling in y and short
+// in x, numbered x fastest, comes out z slowest and x fastest, each lattice site its own cell.
+TEST(SpatialSort, FineOrderRanksTheAxesByExtent) {
+  Simulation sim;
+  sim.pairs = PairTable({test::glass()});
+  sim.domain.lo = {-0.01, -0.01, -0.01};
+  sim.domain.hi = {0.05, 0.05, 0.05};
+  const int nx = 3, ny = 5, nz = 9;
+  const double spacing = 2e-3, radius = 0.4e-3;  // cells of 0.8 mm + skin 0.32 mm: one site each
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k) sim.particles.add({i * spacing, j * spacing, k * spacing}, {}, {}, radius, 2450.0, 0);
+  sim.initialise();
+  sim.sort_spatially(Simulation::SpatialOrder::Fine);
+  for (std::size_t n = 0; n < sim.particles.size(); ++n) {
+    const Vec3& x = sim.particles.position[n];
+    const auto site = static_cast<std::size_t>(std::lround(x.x / spacing) + nx * (std::lround(x.y / spacing) + ny * std::lround(x.z / spacing)));
+    ASSERT_EQ(site, n) << "at " << x.x << ", " << x.y << ", " << x.z;
+  }
+}
 
 // A simulation read from a checkpoint sorts exactly as the one it was saved from (a resumed series sorts
 // its prepared sample at the start of each test): the order comes from the positions, not from scratch
 // that a checkpoint does not keep.
 TEST(SpatialSort, LoadedSimulationSortsAsTheSavedOne) {
-  Simulation original = test::settling_box();
-  original.run(2000);
-  BinaryWriter w;
-  original.save(w);
-  const std::string bytes = w.take();
-  BinaryReader in(bytes, "checkpoint");
-  Simulation loaded;
-  loaded.load(in);
-  const std::vector<std::int32_t> a = original.sort_spatially();
-  const std::vector<std::int32_t> b = loaded.sort_spatially();
-  EXPECT_EQ(a, b);
-  original.run(200);
-  loaded.run(200);
-  ASSERT_EQ(original.particles.size(), loaded.particles.size());
-  for (std::size_t i = 0; i < original.particles.size(); ++i) {
-    for (int k = 0; k < 3; ++k) {
-      ASSERT_EQ(original.particles.position[i][k], loaded.particles.position[i][k]) << i;
-      ASSERT_EQ(original.particles.velocity[i][k], loaded.particles.velocity[i][k]) << i;
+  for (const Simulation::SpatialOrder order : {Simulation::SpatialOrder::Grid, Simulation::SpatialOrder::Fine}) {
+    Simulation original = test::settling_box();
+    original.run(2000);
+    BinaryWriter w;
+    original.save(w);
+    const std::string bytes = w.take();
+    BinaryReader in(bytes, "checkpoint");
+    Simulation loaded;
+    loaded.load(in);
+    const std::vector<std::int32_t> a = original.sort_spatially(order);
+    const std::vector<std::int32_t> b = loaded.sort_spatially(order);
+    EXPECT_EQ(a, b);
+    original.run(200);
+    loaded.run(200);
+    ASSERT_EQ(original.particles.size(), loaded.particles.size());
+    for (std::size_t i = 0; i < original.particles.size(); ++i) {
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_EQ(original.particles.position[i][k], loaded.particles.position[i][k]) << i;
+        ASSERT_EQ(original.particles.velocity[i][k], loaded.particles.velocity[i][k]) << i;
+      }
     }
   }
 }

@@ -21,6 +21,7 @@ constexpr int kPrefetchAhead = 16;  // contacts ahead in a batch whose partner's
 // Contacts ahead in the last step's list (settled 100k bed: 1.01-1.06x over none; 16, 32, 128 no better).
 constexpr std::size_t kHistoryAhead = 64;
 constexpr std::size_t kHistoryWriteAhead = 32;  // contacts ahead in this step's (64: no better)
+constexpr std::int64_t kWallAhead = 8;  // entries ahead in a wall list
 constexpr double kPrefetchFromBytes = 32e6;  // Prefetch::Automatic: from this estimated step working set
 // (i, j) as one number in the same order (i, then j; both >= 0): one comparison in the contact merge.
 inline std::uint64_t pair_key(std::int32_t i, std::int32_t j) {
@@ -503,7 +504,7 @@ void Simulation::add_batch(ThreadBuffers& buf) {
   buf.contacts += static_cast<std::size_t>(b.count);
 }
 
-template <bool OneMaterial>
+template <bool OneMaterial, bool Prefetch>
 void Simulation::wall_forces(ThreadBuffers& buf) {
   const Particles& p = particles;
   const double dt = time_step;
@@ -550,6 +551,23 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
     b.count = 0;
     for (std::int64_t k = k0; k < k1; ++k) {
       const std::int32_t i = list.particles[k];
+      // A wall's particles lie far apart in memory (one in a few dozen is at the floor), long since
+      // evicted by the pair loop: every one of them a handful of misses, which the list lets us issue
+      // ahead (settled 100k bed: the walls from 7.9 % to 4.4 % of the step; at 20k, where the rest of the
+      // prefetch is off, 0.97x).
+      if (Prefetch && k + kWallAhead < k1) {
+        const std::int32_t a = list.particles[k + kWallAhead];
+        __builtin_prefetch(&p.position[a]);
+        __builtin_prefetch(&p.radius[a]);
+        __builtin_prefetch(&p.velocity[a]);
+        __builtin_prefetch(&p.angular_velocity[a]);
+        __builtin_prefetch(&p.inv_mass[a]);
+        __builtin_prefetch(&p.inv_inertia[a]);
+        __builtin_prefetch(&particles.force[a], 1);
+        __builtin_prefetch(&particles.torque[a], 1);
+        __builtin_prefetch(&particles.dissipated_sliding[a], 1);
+        __builtin_prefetch(&particles.dissipated_rolling[a], 1);
+      }
       TangentialHistory& h = list.history[k];
       const double ri = p.radius[i];
       Vec3 normal;
@@ -695,7 +713,10 @@ void Simulation::compute_forces() {
       };
       prefetch_now_ ? evaluate.template operator()<true>() : evaluate.template operator()<false>();
       segment.swap(buf.contacts_now);
-      one_material ? wall_forces<true>(buf) : wall_forces<false>(buf);
+      if (prefetch_now_)
+        one_material ? wall_forces<true, true>(buf) : wall_forces<false, true>(buf);
+      else
+        one_material ? wall_forces<true, false>(buf) : wall_forces<false, false>(buf);
     }
 #pragma omp barrier
     // Each block adds what the blocks below it left for its particles, in block order (so the sums are
@@ -960,7 +981,42 @@ void permute(std::vector<T>& values, const std::vector<std::int32_t>& old_of_new
 }
 }  // namespace
 
-std::vector<std::int32_t> Simulation::sort_spatially() {
+namespace {
+// Simulation::SpatialOrder::Fine: new index -> old index. Cells of mean diameter + skin, the axes ordered
+// by the particles' extent (longest slowest; ties in axis order), cells in that lexicographic order,
+// particles within a cell in their present order.
+std::vector<std::int32_t> fine_order(const Particles& p, const Domain& domain, double skin) {
+  const std::size_t n = p.size();
+  std::vector<std::int32_t> old_of_new(n);
+  for (std::size_t k = 0; k < n; ++k) old_of_new[k] = static_cast<std::int32_t>(k);
+  if (n == 0) return old_of_new;
+  double diameters = 0.0;
+  for (double r : p.radius) diameters += 2.0 * r;
+  const double cell = diameters / static_cast<double>(n) + skin;
+  Vec3 lo = p.position[0], hi = p.position[0];
+  for (const Vec3& x : p.position)
+    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], x[k]), hi[k] = std::max(hi[k], x[k]);
+  for (int k = 0; k < 3; ++k)
+    if (domain.periodic[k]) lo[k] = domain.lo[k], hi[k] = domain.hi[k];
+  int axes[3] = {0, 1, 2};  // slowest first
+  std::stable_sort(axes, axes + 3, [&](int a, int b) { return hi[a] - lo[a] > hi[b] - lo[b]; });
+  std::uint64_t cells[3];
+  for (int k = 0; k < 3; ++k) cells[k] = static_cast<std::uint64_t>(std::min((hi[k] - lo[k]) / cell, 1e6)) + 1;
+  std::vector<std::uint64_t> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint64_t c = 0;
+    for (int a : axes) {
+      const double x = std::floor((p.position[i][a] - lo[a]) / cell);
+      c = c * cells[a] + std::min(static_cast<std::uint64_t>(std::max(x, 0.0)), cells[a] - 1);
+    }
+    key[i] = c;
+  }
+  std::stable_sort(old_of_new.begin(), old_of_new.end(), [&](std::int32_t a, std::int32_t b) { return key[a] < key[b]; });
+  return old_of_new;
+}
+}  // namespace
+
+std::vector<std::int32_t> Simulation::sort_spatially(SpatialOrder order) {
   complete_step();
   // Lists of every particle are what renumber needs: a simulation with particles added since its last
   // initialise() is initialised again first. The order comes from the positions alone (no extra build,
@@ -968,7 +1024,8 @@ std::vector<std::int32_t> Simulation::sort_spatially() {
   if (!initialised_ || lists_.pairs.offsets.size() != particles.size() + 1 || buffers_.empty() ||
       position_at_build_.size() != particles.size())
     initialise();
-  const std::vector<std::int32_t> old_of_new = lists_.bin_cells(particles, domain, skin);
+  const std::vector<std::int32_t> old_of_new =
+      order == SpatialOrder::Fine ? fine_order(particles, domain, skin) : lists_.bin_cells(particles, domain, skin);
   std::vector<std::int32_t> new_of_old(old_of_new.size());
   for (std::size_t k = 0; k < old_of_new.size(); ++k)
     new_of_old[old_of_new[k]] = static_cast<std::int32_t>(k);

@@ -50,7 +50,8 @@ class Simulation {
   ScanWalk scan_walk = ScanWalk::Automatic;
   // Software prefetch in the force loop, a few contacts ahead: the partners' velocity, spin, inverse mass
   // and inertia, force, torque and dissipation books, the last step's contact list (read) and this step's
-  // (written); with it, batches of 256 contacts instead of 128. A help where the step's data are far
+  // (written), and a few entries ahead in the wall lists the particle's data; with it, batches of 256
+  // contacts instead of 128. A help where the step's data are far
   // beyond the last-level cache, a cost where they fit. Automatic: on from an estimated 32 MB per step
   // (240 B per bead and two contact lists). It changes no result (the same bytes either way).
   enum class Prefetch { Automatic, On, Off };
@@ -106,13 +107,24 @@ class Simulation {
   void load(BinaryReader& in);
   int team() const { return team_; }
 
-  // Renumbers the particles in the order of the neighbour grid's cells, so that neighbours in space are
-  // neighbours in memory (the force loop then finds most of a contact's data in cache: measured 20-25 %
-  // less time on a 20 000-bead bed). Every per-particle array and the contact histories follow; the
-  // physics is unchanged (forces are summed in another order: differences at rounding level). Particle
-  // indices held outside the simulation are invalid afterwards: call it where none are held (after a
-  // sample's preparation, on loading a bed). Returns new_of_old (particle i is now new_of_old[i]).
-  std::vector<std::int32_t> sort_spatially();
+  // Renumbers the particles so that neighbours in space are neighbours in memory (the force loop then
+  // finds most of a contact's data in cache: measured 20-25 % less time on a 20 000-bead bed). Every
+  // per-particle array and the contact histories follow; the physics is unchanged (forces are summed in
+  // another order: differences at rounding level). Particle indices held outside the simulation are
+  // invalid afterwards: call it where none are held (after a sample's preparation, on loading a bed).
+  // Returns new_of_old (particle i is now new_of_old[i]). The order comes from the positions (and, for
+  // ties, the present order) alone, so a simulation read from a checkpoint sorts as the saved one did.
+  enum class SpatialOrder {
+    // The neighbour grid's cells (one largest cut-off wide), z slowest: horizontal layers, which a
+    // direct shear keeps while its halves slide past each other.
+    Grid,
+    // Cells one mean diameter plus the skin wide, walked with the longest extent slowest and the
+    // shortest fastest: a contact's partner is fewer particles away (a layer across the shortest and
+    // the middle extents, not the two longest), so more of them are still in cache (settled bed, 51 x 51
+    // x 23 mm: 1.06x at 100 000 beads, 1.03x at 20 000; cells of 0.7 or 1.3 mm were 0.94x and 0.99x).
+    Fine,
+  };
+  std::vector<std::int32_t> sort_spatially(SpatialOrder order = SpatialOrder::Grid);
 
  private:
   // One per force block (OpenMP thread), each on its own cache lines: a thread writes only its own
@@ -220,7 +232,7 @@ class Simulation {
   // select per contact (one thread; the top block).
   template <bool Spill, bool Prefetch>
   void add_batch(ThreadBuffers& buf);
-  template <bool OneMaterial>
+  template <bool OneMaterial, bool Prefetch>
   void wall_forces(ThreadBuffers& buf);
   // A particle whose centre is inside a wall's solid (no nearest point; normal from the nearest face).
   void wall_contact_inside(ThreadBuffers& buf, const Wall& wall, std::size_t w, std::int64_t k, const Vec3& normal,
