@@ -138,8 +138,12 @@ class Simulation {
   // partners are prefetched (half as many batch starts, whose first contacts wait for memory): settled
   // 100 000-bead bed 1.06x with 256; 20 000 beads 0.90-0.99x with 256 (the arrays' 2 KB stride puts twice
   // as many of them on each level-1 set); 512 is 0.5x (4 KB apart, all on the same sets).
+  // On pages of its own: with the batches of two threads allocated side by side on the heap, the block
+  // whose batch came second took 1.25-1.3x the other's time (its scan twice as long), on either core,
+  // and the slowness followed the batch when the two were swapped; alone, the batch's place in its page
+  // made no difference. Page-aligned, 2 threads on the 20k bed ran 1.175x faster (the same bytes).
   template <int Capacity>
-  struct ContactBatchOf {
+  struct alignas(4096) ContactBatchOf {
     static constexpr int kCapacity = Capacity;
     int count = 0;
     alignas(64) std::int32_t first[kCapacity], second[kCapacity];  // i < j
