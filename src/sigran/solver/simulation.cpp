@@ -1001,13 +1001,17 @@ std::vector<std::int32_t> fine_order(const Particles& p, const Domain& domain, d
   int axes[3] = {0, 1, 2};  // slowest first
   std::stable_sort(axes, axes + 3, [&](int a, int b) { return hi[a] - lo[a] > hi[b] - lo[b]; });
   std::uint64_t cells[3];
-  for (int k = 0; k < 3; ++k) cells[k] = static_cast<std::uint64_t>(std::min((hi[k] - lo[k]) / cell, 1e6)) + 1;
+  for (int k = 0; k < 3; ++k) {
+    const double span = (hi[k] - lo[k]) / cell;
+    cells[k] = span > 0.0 ? static_cast<std::uint64_t>(std::min(span, 1e6)) + 1 : 1;  // key below 2^60
+  }
   std::vector<std::uint64_t> key(n);
   for (std::size_t i = 0; i < n; ++i) {
     std::uint64_t c = 0;
     for (int a : axes) {
+      // Clamped, and a non-finite position (a blown-up run) to cell 0: the cast would be undefined.
       const double x = std::floor((p.position[i][a] - lo[a]) / cell);
-      c = c * cells[a] + std::min(static_cast<std::uint64_t>(std::max(x, 0.0)), cells[a] - 1);
+      c = c * cells[a] + (x > 0.0 ? static_cast<std::uint64_t>(std::min(x, static_cast<double>(cells[a] - 1))) : 0);
     }
     key[i] = c;
   }

@@ -51,9 +51,9 @@ class Simulation {
   // Software prefetch in the force loop, a few contacts ahead: the partners' velocity, spin, inverse mass
   // and inertia, force, torque and dissipation books, the last step's contact list (read) and this step's
   // (written), and a few entries ahead in the wall lists the particle's data; with it, batches of 256
-  // contacts instead of 128. A help where the step's data are far
-  // beyond the last-level cache, a cost where they fit. Automatic: on from an estimated 32 MB per step
-  // (240 B per bead and two contact lists). It changes no result (the same bytes either way).
+  // contacts instead of 128. A help where the step's data are far beyond the last-level cache, a cost
+  // where they fit. Automatic: on from an estimated 32 MB per step (240 B per bead and two contact
+  // lists). It changes no result (the same bytes either way).
   enum class Prefetch { Automatic, On, Off };
   Prefetch prefetch_partners = Prefetch::Automatic;
 
