@@ -350,7 +350,8 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
       if constexpr (!OneMaterial) b.set_constants(c, pairs.constants(material[i], material[j]));
     }
     evaluate_batch<OneMaterial, false>(b, one_material);
-    spill ? add_batch<true, Prefetch>(buf) : add_batch<false, Prefetch>(buf);
+    // Rows come in ascending order: the batch's last row is its highest.
+    spill && b.first[b.count - 1] >= buf.spill_from ? add_batch<true, Prefetch>(buf) : add_batch<false, Prefetch>(buf);
     b.count = 0;
   };
   int count = 0;
@@ -682,9 +683,13 @@ void Simulation::compute_forces() {
       buf.touched = buf.last;
       const std::int32_t* offsets = scanned_list().offsets.data();
       const std::int32_t* neighbors = scanned_list().neighbors.data();
+      buf.spill_from = buf.last;
       for (std::int64_t i = buf.first; i < buf.last; ++i)
-        if (offsets[i + 1] > offsets[i])
-          buf.touched = std::max<std::int64_t>(buf.touched, neighbors[offsets[i + 1] - 1] + 1);
+        if (offsets[i + 1] > offsets[i]) {
+          const std::int64_t end = neighbors[offsets[i + 1] - 1] + 1;
+          if (end > buf.last && buf.spill_from == buf.last) buf.spill_from = i;
+          buf.touched = std::max(buf.touched, end);
+        }
       // Spill range [last, touched), stored from index 0; it grows only after a list build extends it.
       const auto spill = static_cast<std::size_t>(buf.touched - buf.last);
       if (buf.force.size() < spill) {

@@ -210,6 +210,9 @@ class Simulation {
     std::size_t contacts = 0;
     // This step: the thread's own particles [first, last) and the end of the range it writes.
     std::int64_t first = 0, last = 0, touched = 0;
+    // The first row of the block with a partner at or above `last`: a batch whose rows all lie below it
+    // puts nothing on the spill buffers and is summed without the per-contact select.
+    std::int64_t spill_from = 0;
     ScratchBatch batch;
     std::vector<PairContact> contacts_now;  // the block's contacts found this step (swapped into the lists)
     bool scan_entries = false;  // the scan walks entries, not rows (pair_forces; scratch: changes no result)
