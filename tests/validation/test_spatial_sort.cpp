@@ -1,7 +1,7 @@
-// The spatial sort (Simulation::sort_spatially, both orders) changes where particles sit in memory, not the physics:
-// a shaken, polydisperse box with walls, gravity, friction, rolling resistance and contact history, run
-// once as it is and once renumbered midway, ends in the same state (up to the renumbering) within the
-// rounding that the changed order of the force sums brings, and keeps the same energy books.
+// The spatial sort (Simulation::sort_spatially, both orders) changes where particles sit in memory, not
+// the physics: a shaken, polydisperse box with walls, gravity, friction, rolling resistance and contact
+// history, run once as it is and once renumbered midway, ends in the same state (up to the renumbering)
+// within the rounding that the changed order of the force sums brings, and keeps the same energy books.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -73,7 +73,7 @@ TEST(SpatialSort, FineOrderWalksTheLongestExtentSlowest) {
     diameters += 2.0 * p.radius[i];
   }
   const double cell = diameters / static_cast<double>(p.size()) + sim.skin;
-  int slow = hi[0] - lo[0] >= hi[1] - lo[1] ? 0 : 1, mid = 1 - slow;
+  const int slow = hi[0] - lo[0] >= hi[1] - lo[1] ? 0 : 1, mid = 1 - slow;
   ASSERT_LT(hi[2] - lo[2], std::min(hi[0] - lo[0], hi[1] - lo[1])) << "the settled bed should be lower than wide";
   auto cells = [&](std::size_t i) {
     auto c = [&](int k) { return static_cast<long>(std::floor((p.position[i][k] - lo[k]) / cell)); };
