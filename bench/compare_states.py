@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """Compares two final states written by `sigran_bed run --state-out` (same bed, steps and threads, two
 builds): the largest position difference in units of --radius (default 0.25 mm, the seed's smallest
-bead), and the largest velocity and spin differences relative to the largest speed and spin of the
-reference. Usage: bench/compare_states.py REFERENCE.csv OTHER.csv [--radius M] [--tolerance 1e-6]
+bead), and the largest velocity, spin and (where both files have it) rotation differences relative to
+the largest of the reference. Usage: bench/compare_states.py REFERENCE.csv OTHER.csv [--radius M] [--tolerance 1e-6]
 Exit status 1 when the position difference exceeds the tolerance (in units of --radius)."""
 import argparse
 import csv
@@ -32,8 +32,12 @@ def main():
     dv = max(math.dist(r[3:6], o[3:6]) for r, o in zip(ref, oth)) / vmax
     dw = max(math.dist(r[6:9], o[6:9]) for r, o in zip(ref, oth)) / wmax
     same = all(r == o for r, o in zip(ref, oth))
-    print("%d beads: %s; max |dx| / r_min %.2e, max |dv| / max |v| %.2e, max |dw| / max |w| %.2e"
-          % (len(ref), "identical" if same else "differ", dx, dv, dw))
+    rotation = ""
+    if len(ref[0]) >= 12 and len(oth[0]) >= 12:  # states written with the rotation (rx, ry, rz)
+        rmax = max(math.hypot(*r[9:12]) for r in ref) or 1.0
+        rotation = ", max |drot| / max |rot| %.2e" % (max(math.dist(r[9:12], o[9:12]) for r, o in zip(ref, oth)) / rmax)
+    print("%d beads: %s; max |dx| / r_min %.2e, max |dv| / max |v| %.2e, max |dw| / max |w| %.2e%s"
+          % (len(ref), "identical" if same else "differ", dx, dv, dw, rotation))
     return 0 if dx <= a.tolerance else 1
 
 

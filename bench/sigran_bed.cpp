@@ -98,7 +98,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0L, 1000000L));
   run->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 4096));
   run->add_option("--state-out", state_path,
-                  "CSV of the final state (x,y,z,vx,vy,vz,wx,wy,wz per bead, 17 digits), to compare builds");
+                  "CSV of the final state (x,y,z,vx,vy,vz,wx,wy,wz and the rotation rx,ry,rz per bead, 17 "
+                  "digits), to compare builds");
   run->add_flag("--unsorted", unsorted,
                 "keep the bed file's particle order (no spatial sort before the run)");
   run->add_option("--order", order,
@@ -184,13 +185,14 @@ int main(int argc, char** argv) {
     if (!state_path.empty()) {
       std::ofstream out(state_path);
       out.precision(17);
-      out << "x,y,z,vx,vy,vz,wx,wy,wz\n";
+      out << "x,y,z,vx,vy,vz,wx,wy,wz,rx,ry,rz\n";
       const sigran::Particles& p = sim.particles;
       for (std::size_t row = 0; row < p.size(); ++row) {  // in the bed file's order, whatever the sort
         const auto i = static_cast<std::size_t>(slot[row]);
         out << p.position[i].x << ',' << p.position[i].y << ',' << p.position[i].z << ',' << p.velocity[i].x
             << ',' << p.velocity[i].y << ',' << p.velocity[i].z << ',' << p.angular_velocity[i].x << ','
-            << p.angular_velocity[i].y << ',' << p.angular_velocity[i].z << '\n';
+            << p.angular_velocity[i].y << ',' << p.angular_velocity[i].z << ',' << p.rotation[i].x << ','
+            << p.rotation[i].y << ',' << p.rotation[i].z << '\n';
       }
       if (!out) throw std::runtime_error("cannot write " + state_path);
     }
