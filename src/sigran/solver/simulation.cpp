@@ -27,6 +27,15 @@ constexpr double kPrefetchFromBytes = 32e6;  // Prefetch::Automatic: from this e
 inline std::uint64_t pair_key(std::int32_t i, std::int32_t j) {
   return static_cast<std::uint64_t>(static_cast<std::uint32_t>(i)) << 32 | static_cast<std::uint32_t>(j);
 }
+// The rotation after a step, rot + dt w, as kick_and_drift wrote it before it moved into the force loop
+// (pair_forces): where there are fused multiply-adds, GCC contracted it into them, so the same bytes.
+inline Vec3 rotated(const Vec3& rotation, double dt, const Vec3& spin) {
+#ifdef __FMA__
+  return {std::fma(dt, spin.x, rotation.x), std::fma(dt, spin.y, rotation.y), std::fma(dt, spin.z, rotation.z)};
+#else
+  return rotation + dt * spin;
+#endif
+}
 int max_threads() {
 #ifdef _OPENMP
   return omp_get_max_threads();
@@ -169,7 +178,7 @@ void Simulation::advance() {
   }
   if (lists_need_rebuild()) rebuild_lists();
   update_inner_list();
-  compute_forces();
+  compute_forces(true);
   kick_pending_ = true;
   update_walls();
   time_ += time_step;
@@ -221,7 +230,6 @@ void Simulation::kick_and_drift() {
       p.force[i] = p.mass[i] * g;  // the next evaluation adds the contacts onto gravity
       p.torque[i] = {};
       p.position[i] += dt * p.velocity[i];
-      p.rotation[i] += dt * p.angular_velocity[i];
       power += p.mass[i] * dot(g, p.velocity[i]);
       // The list's rebuild test in the same pass: the largest displacement since the last build.
       moved2 = std::max(moved2, norm2(p.position[i] - at_build[i]));
@@ -282,7 +290,7 @@ void Simulation::rebuild_lists() {
 }
 
 template <bool Periodic, bool OneMaterial, bool Prefetch>
-void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous) {
+void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous, bool integrate_rotation) {
   const Particles& p = particles;
   const PairList& list = scanned_list();
   const double dt = time_step;
@@ -295,6 +303,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
   const double* __restrict__ radius = p.radius.data();
   const double* __restrict__ inv_mass = p.inv_mass.data();
   const double* __restrict__ inv_inertia = p.inv_inertia.data();
+  Vec3* __restrict__ rotation = particles.rotation.data();
   const std::int32_t* __restrict__ material = p.material.data();
   const std::int32_t* __restrict__ offsets = list.offsets.data();
   const std::int32_t* __restrict__ neighbors = list.neighbors.data();
@@ -384,10 +393,14 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
   const bool by_entries = scan_walk == ScanWalk::Automatic ? buf.scan_entries : scan_walk == ScanWalk::Entries;
   if (by_entries) {
     const std::int32_t* __restrict__ rows = scan_rows_.data();
+    if (integrate_rotation)
+      for (std::int64_t i = buf.first; i < buf.last; ++i) rotation[i] = rotated(rotation[i], dt, spin[i]);
     for (std::int32_t k = k_begin; k < k_end; ++k) scan(rows[k], neighbors[k]);
   } else {
-    for (std::int32_t i = static_cast<std::int32_t>(buf.first); i < static_cast<std::int32_t>(buf.last); ++i)
+    for (std::int32_t i = static_cast<std::int32_t>(buf.first); i < static_cast<std::int32_t>(buf.last); ++i) {
+      if (integrate_rotation) rotation[i] = rotated(rotation[i], dt, spin[i]);
       for (std::int32_t k = offsets[i]; k < offsets[i + 1]; ++k) scan(i, neighbors[k]);
+    }
   }
   touching_pairs += static_cast<std::size_t>(count);
   buf.scan_entries = 2 * touching_pairs < static_cast<std::size_t>(k_end - k_begin);
@@ -643,7 +656,7 @@ void Simulation::wall_contact_inside(ThreadBuffers& buf, const Wall& wall, std::
   wall_torque -= cross(point - wall.center, c.force) + c.rolling_torque;
 }
 
-void Simulation::compute_forces() {
+void Simulation::compute_forces(bool integrate_rotation) {
   const auto n = static_cast<std::int64_t>(particles.size());
   const bool periodic = domain.any_periodic();
   // One segment of contacts per force block (below); split again when the blocks moved (particles
@@ -712,9 +725,11 @@ void Simulation::compute_forces() {
       const bool one_material = particle_material_ >= 0;
       auto evaluate = [&]<bool Prefetch>() {
         if (periodic)
-          one_material ? pair_forces<true, true, Prefetch>(buf, segment) : pair_forces<true, false, Prefetch>(buf, segment);
+          one_material ? pair_forces<true, true, Prefetch>(buf, segment, integrate_rotation)
+                       : pair_forces<true, false, Prefetch>(buf, segment, integrate_rotation);
         else
-          one_material ? pair_forces<false, true, Prefetch>(buf, segment) : pair_forces<false, false, Prefetch>(buf, segment);
+          one_material ? pair_forces<false, true, Prefetch>(buf, segment, integrate_rotation)
+                       : pair_forces<false, false, Prefetch>(buf, segment, integrate_rotation);
       };
       prefetch_now_ ? evaluate.template operator()<true>() : evaluate.template operator()<false>();
       segment.swap(buf.contacts_now);

@@ -1,7 +1,8 @@
 // The simulation: a model (materials, walls' geometry, options) and its mutable state, advanced by
 // step(). One step is a short pipeline:
 //   half kick + drift ▸ move walls ▸ rebuild neighbour lists if the skin is used up ▸
-//   forces (pairs, walls, gravity; dissipation booked) ▸ half kick ▸ wall books and controllers
+//   forces (pairs, walls, gravity; dissipation booked; the rotation output advanced) ▸ half kick ▸
+//   wall books and controllers
 // (advance() leaves that last half kick to the next step's opening pass: the same bytes, one pass less).
 // Velocity Verlet (kick-drift-kick) for translation and rotation: second order, symplectic without
 // damping. Parallel loops use OpenMP with per-thread force buffers reduced in a fixed order, so two runs
@@ -229,9 +230,13 @@ class Simulation {
   void kick_and_drift();
   bool lists_need_rebuild() const;
   void rebuild_lists();
-  void compute_forces();
+  // integrate_rotation: also rot += dt w for every particle (advance(); not at initialise()). The
+  // rotation is an output that no force reads, so it is advanced where the force loop visits each
+  // particle's row and has its spin at hand rather than in kick_and_drift's stream, which is bound by
+  // memory bandwidth at 20 000 beads (1.016x there, 1.010x at 100 000; the same bytes).
+  void compute_forces(bool integrate_rotation = false);
   template <bool Periodic, bool OneMaterial, bool Prefetch>
-  void pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous);
+  void pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous, bool integrate_rotation);
   // Wall: contacts of particle i (first) with a wall, d from the wall's nearest point to the centre.
   template <bool OneMaterial, bool Wall, class Batch>
   void evaluate_batch(Batch& b, const PairConstants& one_material) const;
