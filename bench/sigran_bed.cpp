@@ -197,18 +197,21 @@ int main(int argc, char** argv) {
       if (!out) throw std::runtime_error("cannot write " + state_path);
     }
     const double n = static_cast<double>(sim.particles.size());
+    const sigran::EnergyBooks books = sim.energy_report().books;  // to compare builds, with the state
     std::printf(
         "{\"code\": \"sigran\", \"particles\": %zu, \"threads\": %d, \"steps\": %ld, \"seconds\": %.6g, "
         "\"particle_steps_per_s\": %.6g, \"contacts_per_particle\": %.6g, \"time_step_s\": %.17g, "
         "\"skin_m\": %.17g, "
         "\"list_entries_per_particle\": %.6g, \"scanned_per_particle\": %.6g, \"peak_rss_bytes\": %.6g, \"lost\": %zu, "
-        "\"list_builds\": %llu, \"inner_filters\": %llu}\n",
+        "\"list_builds\": %llu, \"inner_filters\": %llu, \"books_j\": {\"gravity_work\": %.17g, "
+        "\"boundary_work\": %.17g, \"sliding\": %.17g, \"rolling\": %.17g, \"damping\": %.17g}}\n",
         sim.particles.size(), threads, steps, seconds, n * static_cast<double>(steps) / seconds,
         sigran::coordination_number(sim.particles, sim.neighbors().pairs, sim.domain, false), sim.time_step,
         sim.skin, static_cast<double>(sim.neighbors().pairs.neighbors.size()) / n,
         static_cast<double>(sim.scanned_pairs()) / n, peak_rss_bytes(),
         sim.lost_particles(), static_cast<unsigned long long>(sim.list_builds()),
-        static_cast<unsigned long long>(sim.inner_list_filters()));
+        static_cast<unsigned long long>(sim.inner_list_filters()), books.gravity_work, books.boundary_work,
+        books.sliding, books.rolling, books.damping);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "sigran_bed: error: %s\n", e.what());
