@@ -324,39 +324,54 @@ void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>&
   };
   const bool spill = buf.touched > buf.last;  // some partner above the block (not with one thread)
   // The rest of a touching pair's input, gathered once the batch is full: the scan itself stays free of
-  // a data-dependent branch (about a third of the listed pairs touch, in no predictable order).
+  // a data-dependent branch (about a third of the listed pairs touch, in no predictable order). Two
+  // parts: the partners' data, and the history merged from the last step's contacts.
+  auto gather_partners = [&](int c) {
+    const std::int32_t i = b.first[c], j = b.second[c];
+    // The partner a few contacts on: its velocity and spin are often not in the level-2 cache (at 100 000
+    // beads the step touches ~57 MB) and its index is known already.
+    if (Prefetch && c + kPrefetchAhead < b.count) {
+      __builtin_prefetch(&velocity[b.second[c + kPrefetchAhead]]);
+      __builtin_prefetch(&spin[b.second[c + kPrefetchAhead]]);
+      __builtin_prefetch(&inv_mass[b.second[c + kPrefetchAhead]]);
+      __builtin_prefetch(&inv_inertia[b.second[c + kPrefetchAhead]]);
+    }
+    const Vec3 dv = velocity[i] - velocity[j];
+    const Vec3 s = b.ri[c] * spin[i] + b.rj[c] * spin[j];
+    const Vec3 dw = spin[i] - spin[j];
+    b.vx[c] = dv.x, b.vy[c] = dv.y, b.vz[c] = dv.z;
+    b.sx[c] = s.x, b.sy[c] = s.y, b.sz[c] = s.z;
+    b.wx[c] = dw.x, b.wy[c] = dw.y, b.wz[c] = dw.z;
+    b.inv_mass[c] = inv_mass[i] + inv_mass[j];
+    b.inv_inertia[c] = inv_inertia[i] + inv_inertia[j];
+    if constexpr (!OneMaterial) b.set_constants(c, pairs.constants(material[i], material[j]));
+  };
+  auto gather_history = [&](int c) {
+    // The last step's contacts are read in order, but at ~60 ns per contact the hardware's stream
+    // prefetch runs too few lines ahead of a read from memory.
+    if (Prefetch && next_previous + kHistoryAhead < previous.size()) __builtin_prefetch(&previous[next_previous + kHistoryAhead]);
+    const std::uint64_t key = pair_key(b.first[c], b.second[c]);
+    while (next_previous < previous.size() && pair_key(previous[next_previous].i, previous[next_previous].j) < key)
+      close(previous[next_previous++]);
+    TangentialHistory h;
+    if (next_previous < previous.size() && pair_key(previous[next_previous].i, previous[next_previous].j) == key)
+      h = previous[next_previous++].history;
+    b.hfx[c] = h.spring_force.x, b.hfy[c] = h.spring_force.y, b.hfz[c] = h.spring_force.z;
+    b.hk[c] = h.stiffness;
+    b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
+  };
   auto flush = [&] {
-    for (int c = 0; c < b.count; ++c) {
-      const std::int32_t i = b.first[c], j = b.second[c];
-      // The partner a few contacts on: its velocity and spin are often not in the level-2 cache (at 100 000
-      // beads the step touches ~57 MB) and its index is known already.
-      if (Prefetch && c + kPrefetchAhead < b.count) {
-        __builtin_prefetch(&velocity[b.second[c + kPrefetchAhead]]);
-        __builtin_prefetch(&spin[b.second[c + kPrefetchAhead]]);
-        __builtin_prefetch(&inv_mass[b.second[c + kPrefetchAhead]]);
-        __builtin_prefetch(&inv_inertia[b.second[c + kPrefetchAhead]]);
+    // Where the partners come from memory (prefetching), in two loops: each loop's body is shorter, so
+    // more contacts' loads are in flight at once (settled 100k bed 1.04x); in cache, in one (20k: 0.99x
+    // in two).
+    if constexpr (Prefetch) {
+      for (int c = 0; c < b.count; ++c) gather_partners(c);
+      for (int c = 0; c < b.count; ++c) gather_history(c);
+    } else {
+      for (int c = 0; c < b.count; ++c) {
+        gather_history(c);
+        gather_partners(c);
       }
-      // The last step's contacts are read in order, but at ~60 ns per contact the hardware's stream
-      // prefetch runs too few lines ahead of a read from memory.
-      if (Prefetch && next_previous + kHistoryAhead < previous.size()) __builtin_prefetch(&previous[next_previous + kHistoryAhead]);
-      const std::uint64_t key = pair_key(i, j);
-      while (next_previous < previous.size() && pair_key(previous[next_previous].i, previous[next_previous].j) < key)
-        close(previous[next_previous++]);
-      TangentialHistory h;
-      if (next_previous < previous.size() && pair_key(previous[next_previous].i, previous[next_previous].j) == key)
-        h = previous[next_previous++].history;
-      const Vec3 dv = velocity[i] - velocity[j];
-      const Vec3 s = b.ri[c] * spin[i] + b.rj[c] * spin[j];
-      const Vec3 dw = spin[i] - spin[j];
-      b.vx[c] = dv.x, b.vy[c] = dv.y, b.vz[c] = dv.z;
-      b.sx[c] = s.x, b.sy[c] = s.y, b.sz[c] = s.z;
-      b.wx[c] = dw.x, b.wy[c] = dw.y, b.wz[c] = dw.z;
-      b.inv_mass[c] = inv_mass[i] + inv_mass[j];
-      b.inv_inertia[c] = inv_inertia[i] + inv_inertia[j];
-      b.hfx[c] = h.spring_force.x, b.hfy[c] = h.spring_force.y, b.hfz[c] = h.spring_force.z;
-      b.hk[c] = h.stiffness;
-      b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
-      if constexpr (!OneMaterial) b.set_constants(c, pairs.constants(material[i], material[j]));
     }
     evaluate_batch<OneMaterial, false>(b, one_material);
     // Rows come in ascending order: the batch's last row is its highest.
