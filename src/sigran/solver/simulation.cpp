@@ -693,6 +693,7 @@ void Simulation::compute_forces(bool integrate_rotation) {
       std::fill(scan_rows_.begin() + list.offsets[i], scan_rows_.begin() + list.offsets[i + 1],
                 static_cast<std::int32_t>(i));
     scan_rows_valid_ = true;
+    ++scanned_version_;
   }
 #pragma omp parallel num_threads(team_)
   {
@@ -708,16 +709,23 @@ void Simulation::compute_forces(bool integrate_rotation) {
       ThreadBuffers& buf = buffers_[block];
       buf.first = block_start_[block];
       buf.last = block_start_[block + 1];
-      buf.touched = buf.last;
-      const std::int32_t* offsets = scanned_list().offsets.data();
-      const std::int32_t* neighbors = scanned_list().neighbors.data();
-      buf.spill_from = buf.last;
-      for (std::int64_t i = buf.first; i < buf.last; ++i)
-        if (offsets[i + 1] > offsets[i]) {
-          const std::int64_t end = neighbors[offsets[i + 1] - 1] + 1;
-          if (end > buf.last && buf.spill_from == buf.last) buf.spill_from = i;
-          buf.touched = std::max(buf.touched, end);
-        }
+      // A pass over the block's rows, only when the scanned list or the block changed (1-2 % of a
+      // step otherwise).
+      if (buf.bounds_version != scanned_version_ || buf.bounds_first != buf.first || buf.bounds_last != buf.last) {
+        buf.touched = buf.last;
+        const std::int32_t* offsets = scanned_list().offsets.data();
+        const std::int32_t* neighbors = scanned_list().neighbors.data();
+        buf.spill_from = buf.last;
+        for (std::int64_t i = buf.first; i < buf.last; ++i)
+          if (offsets[i + 1] > offsets[i]) {
+            const std::int64_t end = neighbors[offsets[i + 1] - 1] + 1;
+            if (end > buf.last && buf.spill_from == buf.last) buf.spill_from = i;
+            buf.touched = std::max(buf.touched, end);
+          }
+        buf.bounds_version = scanned_version_;
+        buf.bounds_first = buf.first;
+        buf.bounds_last = buf.last;
+      }
       // Spill range [last, touched), stored from index 0; it grows only after a list build extends it.
       const auto spill = static_cast<std::size_t>(buf.touched - buf.last);
       if (buf.force.size() < spill) {

@@ -214,6 +214,9 @@ class Simulation {
     // The first row of the block with a partner at or above `last`: a batch whose rows all lie below it
     // puts nothing on the spill buffers and is summed without the per-contact select.
     std::int64_t spill_from = 0;
+    // The scanned list (scanned_version_) and block that `touched` and `spill_from` were found for.
+    std::uint64_t bounds_version = 0;
+    std::int64_t bounds_first = -1, bounds_last = -1;
     ScratchBatch batch;
     std::vector<PairContact> contacts_now;  // the block's contacts found this step (swapped into the lists)
     bool scan_entries = false;  // the scan walks entries, not rows (pair_forces; scratch: changes no result)
@@ -269,6 +272,7 @@ class Simulation {
   // branch per particle). Rebuilt when the scanned list changes.
   std::vector<std::int32_t> scan_rows_;
   bool scan_rows_valid_ = false;
+  std::uint64_t scanned_version_ = 0;  // counts the scanned lists: one more at each rebuild of scan_rows_
   void update_inner_list();
   void reset_forces();  // F = m g, T = 0: what a force evaluation adds the contacts onto
   std::vector<std::int32_t> block_start_;  // team_ + 1 values: block b is [block_start_[b], block_start_[b+1])
