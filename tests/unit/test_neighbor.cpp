@@ -1,8 +1,9 @@
 // Neighbour lists against a brute-force O(N^2) search on random polydisperse packings (4:1 size ratio),
-// open and periodic; and the contact history kept by pair across a rebuild and a renumbering.
+// open and periodic; the contact history kept by pair across a rebuild and a renumbering; its storage.
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <random>
 
 #include "sigran/core/generate.hpp"
@@ -183,4 +184,21 @@ TEST(NeighborList, RenumberKeepsEveryPairWithItsHistory) {
   NeighborList fresh;
   fresh.build(q, d, {}, skin);
   EXPECT_EQ(listed_pairs(fresh), listed_pairs(nl));
+}
+
+// A contact segment's storage starts on a page boundary however it grows, is copied or is emptied (the
+// 2-thread force loop depends on it for its speed), and keeps its contents through each.
+TEST(ContactSegment, StorageStartsOnAPage) {
+  ContactSegment segment;
+  for (std::int32_t k = 0; k < 5000; ++k) {
+    segment.push_back({k, k + 1, {}});
+    ASSERT_EQ(reinterpret_cast<std::uintptr_t>(segment.data()) % 4096, 0u) << "after " << k + 1 << " contacts";
+  }
+  const ContactSegment copy = segment;
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(copy.data()) % 4096, 0u);
+  for (std::int32_t k = 0; k < 5000; ++k) ASSERT_EQ(copy[static_cast<std::size_t>(k)].j, k + 1);
+  segment.clear();
+  segment.shrink_to_fit();
+  segment.resize(3);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(segment.data()) % 4096, 0u);
 }

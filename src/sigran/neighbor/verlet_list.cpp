@@ -3,6 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <new>
 #include <limits>
 #include <stdexcept>
 
@@ -230,6 +233,20 @@ void NeighborList::renumber(const std::vector<int32_t>& new_of_old) {
   std::vector<int32_t> cells(cell_of_.size());
   for (std::size_t i = 0; i < cell_of_.size(); ++i) cells[new_of_old[i]] = cell_of_[i];
   cell_of_.swap(cells);
+}
+
+void* allocate_pages(std::size_t bytes) {
+  // The block, and before it the pointer malloc returned, within an allocation a page and a pointer larger.
+  constexpr std::uintptr_t kPage = 4096;
+  void* raw = std::malloc(bytes + kPage + sizeof(void*));
+  if (raw == nullptr) throw std::bad_alloc();
+  const std::uintptr_t block = (reinterpret_cast<std::uintptr_t>(raw) + sizeof(void*) + kPage - 1) & ~(kPage - 1);
+  reinterpret_cast<void**>(block)[-1] = raw;
+  return reinterpret_cast<void*>(block);
+}
+
+void free_pages(void* p) noexcept {
+  if (p != nullptr) std::free(static_cast<void**>(p)[-1]);
 }
 
 std::size_t PairContacts::size() const {

@@ -29,13 +29,34 @@ struct alignas(64) PairContact {  // one cache line each (64 bytes)
   TangentialHistory history;
 };
 
+// Storage that starts on a page boundary (4096 bytes), for the contact segments below. Where the heap
+// put them (one of each force block's two segments in the worker thread's arena, at another offset in
+// its page than the first block's), the second block's gather took 1.5x the first's on either core (perf,
+// 2 threads, 20 000-bead bed); page-aligned, 2 threads ran that bed 1.14x faster (the same bytes). Like
+// the page-aligned contact batches (Simulation), found by measurement: the mechanism is not pinned down.
+void* allocate_pages(std::size_t bytes);  // throws std::bad_alloc
+void free_pages(void* p) noexcept;
+template <class T>
+struct PageAlignedAllocator {
+  using value_type = T;
+  PageAlignedAllocator() = default;
+  template <class U>
+  PageAlignedAllocator(const PageAlignedAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) { return static_cast<T*>(allocate_pages(n * sizeof(T))); }
+  void deallocate(T* p, std::size_t) noexcept { free_pages(p); }
+  friend bool operator==(const PageAlignedAllocator&, const PageAlignedAllocator&) { return true; }
+};
+
+// One force block's contacts (see PairContacts).
+using ContactSegment = std::vector<PairContact, PageAlignedAllocator<PairContact>>;
+
 // The contact history of the touching pairs, sorted by (i, j): memory scales with the contacts, not with
 // the listed pairs (about three per contact at the paper's skin), and a rebuild of the lists leaves it
 // alone. Kept in segments of consecutive i, one per force block, so that each thread rewrites its own
 // segment at every step (Simulation::pair_forces merges it with the pairs found touching).
 struct PairContacts {
-  std::vector<std::vector<PairContact>> segments;  // segment s: i in [starts[s], starts[s + 1])
-  std::vector<int32_t> starts;                     // segments.size() + 1 values
+  std::vector<ContactSegment> segments;  // segment s: i in [starts[s], starts[s + 1])
+  std::vector<int32_t> starts;           // segments.size() + 1 values
 
   std::size_t size() const;
   std::vector<PairContact> gathered() const;  // all, in order

@@ -290,7 +290,7 @@ void Simulation::rebuild_lists() {
 }
 
 template <bool Periodic, bool OneMaterial, bool Prefetch>
-void Simulation::pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous, bool integrate_rotation) {
+void Simulation::pair_forces(ThreadBuffers& buf, const ContactSegment& previous, bool integrate_rotation) {
   const Particles& p = particles;
   const PairList& list = scanned_list();
   const double dt = time_step;
@@ -494,7 +494,7 @@ void Simulation::add_batch(ThreadBuffers& buf) {
   double* __restrict__ spill_sliding = buf.sliding.data();
   double* __restrict__ spill_rolling = buf.rolling.data();
   const auto last = static_cast<std::int32_t>(buf.last);
-  std::vector<PairContact>& next = buf.contacts_now;
+  ContactSegment& next = buf.contacts_now;
   // Scalar sums kept in registers, written once: the buffers' scalars share cache lines with pointers.
   double d_sliding = 0.0, d_rolling = 0.0, d_damping = 0.0;
   for (int c = 0; c < b.count; ++c) {
@@ -743,7 +743,7 @@ void Simulation::compute_forces(bool integrate_rotation) {
       buf.d_sliding = buf.d_rolling = buf.d_damping = 0.0;
       buf.contacts = 0;
       // The block's contacts of the last step are read while this step's are written beside them.
-      std::vector<PairContact>& segment = lists_.contacts.segments[block];
+      ContactSegment& segment = lists_.contacts.segments[block];
       buf.contacts_now.clear();
       const bool one_material = particle_material_ >= 0;
       auto evaluate = [&]<bool Prefetch>() {

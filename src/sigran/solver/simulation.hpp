@@ -218,7 +218,7 @@ class Simulation {
     std::uint64_t bounds_version = 0;
     std::int64_t bounds_first = -1, bounds_last = -1;
     ScratchBatch batch;
-    std::vector<PairContact> contacts_now;  // the block's contacts found this step (swapped into the lists)
+    ContactSegment contacts_now;  // the block's contacts found this step (swapped into the lists)
     bool scan_entries = false;  // the scan walks entries, not rows (pair_forces; scratch: changes no result)
   };
 
@@ -239,7 +239,7 @@ class Simulation {
   // memory bandwidth at 20 000 beads (1.016x there, 1.010x at 100 000; the same bytes).
   void compute_forces(bool integrate_rotation = false);
   template <bool Periodic, bool OneMaterial, bool Prefetch>
-  void pair_forces(ThreadBuffers& buf, const std::vector<PairContact>& previous, bool integrate_rotation);
+  void pair_forces(ThreadBuffers& buf, const ContactSegment& previous, bool integrate_rotation);
   // Wall: contacts of particle i (first) with a wall, d from the wall's nearest point to the centre.
   template <bool OneMaterial, bool Wall, class Batch>
   void evaluate_batch(Batch& b, const PairConstants& one_material) const;
