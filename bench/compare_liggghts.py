@@ -188,7 +188,7 @@ def force_check(sigran_bed, bed_path, work, tolerance, speed):
             "max_rel_clamped": worst_clamped, "ok": ok}
 
 
-def run_ours(sigran_bed, bed, steps, threads, core=None):
+def run_ours(sigran_bed, bed, steps, threads, core=None, warmup=0):
     # Under /usr/bin/time, as each LIGGGHTS rank is: getrusage() inside sigran_bed would report the peak of
     # this Python process too (Linux keeps ru_maxrss across the fork and exec), 40-150 MB more here.
     # Bound as mpirun binds LIGGGHTS's ranks (its default for 2 ranks or fewer: one rank per core from core
@@ -199,7 +199,7 @@ def run_ours(sigran_bed, bed, steps, threads, core=None):
     env = dict(os.environ, OMP_NUM_THREADS=str(threads), OMP_PLACES="cores", OMP_PROC_BIND="close")
     pin = [] if core is None else ["taskset", "-c", str(core)]
     cmd = pin + ["/usr/bin/time", "-f", "maxrss_kb %M", sigran_bed, "run", "--bed", bed, "--steps", str(steps),
-                 "--warmup", "0", "--threads", str(threads), "--restitution", str(RESTITUTION)]
+                 "--warmup", str(warmup), "--threads", str(threads), "--restitution", str(RESTITUTION)]
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if p.returncode != 0:
         fail("%s failed (exit %d): %s" % (" ".join(cmd), p.returncode, p.stderr.strip()[-2000:]))
@@ -208,9 +208,9 @@ def run_ours(sigran_bed, bed, steps, threads, core=None):
     return r["particle_steps_per_s"], (rss[-1] if rss else r["peak_rss_bytes"]), r
 
 
-def run_lig(work, data, box, n, dt, skin, steps, ranks):
+def run_lig(work, data, box, n, dt, skin, steps, ranks, warmup=0):
     inp = os.path.join(work, "timed_%d.in" % ranks)
-    liggghts_io.write_input(inp, data, liggghts_params(box, dt, skin), steps, ranks=ranks)
+    liggghts_io.write_input(inp, data, liggghts_params(box, dt, skin), steps, ranks=ranks, warmup=warmup)
     r = liggghts_io.run_liggghts(inp, ranks, work)
     return n * steps / r["loop_seconds"], r["peak_rss_bytes"], r
 
@@ -244,6 +244,9 @@ def main():
                     help="use this bed CSV for SIZE instead of preparing one (e.g. a series' sample, sigran_bed export); "
                          "a SIZE that --sizes does not name is added to it")
     ap.add_argument("--steps", type=int, default=1000, help="timed steps per run")
+    ap.add_argument("--warmup", type=int, default=0,
+                    help="untimed steps before the timed ones, in both codes alike (excludes start-up costs: first "
+                         "touch of fresh memory, a second core woken from idle; default 0, from the bed at rest)")
     ap.add_argument("--repeats", type=int, default=3, help="runs per code and thread count (median reported)")
     ap.add_argument("--threads", default="1,2", help="thread (rank) counts")
     ap.add_argument("--tolerance", type=float, default=1e-6, help="relative agreement of the normal forces")
@@ -285,8 +288,10 @@ def main():
     out("# commit: %s%s" % (commit[:100], " (+ uncommitted changes)" if dirty else ""))
     if a.label:
         out("# " + a.label)
-    out("# %d timed steps per run from the bed at rest, median of %d runs; restitution %g (LIGGGHTS's mapping), "
-        "rolling lever arm %g m (LIGGGHTS: mu_r / R* at d50)" % (a.steps, a.repeats, RESTITUTION, ROLLING_LEVER_ARM))
+    out("# %d timed steps per run %s, median of %d runs; restitution %g (LIGGGHTS's mapping), "
+        "rolling lever arm %g m (LIGGGHTS: mu_r / R* at d50)"
+        % (a.steps, "after %d untimed ones in both codes" % a.warmup if a.warmup > 0 else "from the bed at rest",
+           a.repeats, RESTITUTION, ROLLING_LEVER_ARM))
     all_ok = True
     for size in sizes:
         work = os.path.join(a.work, str(size))
@@ -327,12 +332,12 @@ def main():
         for t in threads:
             ours, lig = [], []
             for _ in range(a.repeats):  # interleaved, so that a drift of the machine hits both
-                ours.append(run_ours(a.sigran_bed, bed, a.steps, t))
+                ours.append(run_ours(a.sigran_bed, bed, a.steps, t, warmup=a.warmup))
                 if not a.skip_liggghts_timing:
-                    lig.append(run_lig(work, data, box, n, dt, skin, a.steps, t))
+                    lig.append(run_lig(work, data, box, n, dt, skin, a.steps, t, warmup=a.warmup))
                 if t == 1:  # the other cores, to show whether they are equal (they bound the scaling)
                     for c in range(1, min(cores, max(threads))):
-                        per_core.setdefault(c, []).append(run_ours(a.sigran_bed, bed, a.steps, 1, core=c)[0])
+                        per_core.setdefault(c, []).append(run_ours(a.sigran_bed, bed, a.steps, 1, core=c, warmup=a.warmup)[0])
             if t == 1:
                 per_core[0] = [r[0] for r in ours]
             o_rate = statistics.median(r[0] for r in ours)

@@ -193,11 +193,11 @@ def _merged(params):
 
 
 def write_input(path, data_file, params, steps, dump_forces=None,
-                count_contacts=False, ranks=1):
+                count_contacts=False, ranks=1, warmup=0):
     """Write a LIGGGHTS input script.
 
-    Without dump_forces: (optional contact count in a ``run 0``), then the
-    timed ``run steps``; thermo prints at the first and last step only.
+    Without dump_forces: (optional contact count in a ``run 0``), an untimed
+    ``run warmup`` where warmup > 0, then the timed ``run steps``; thermo prints at the first and last step only.
     With dump_forces (a path): a ``run 0`` at the initial state whose only
     output is one ``dump local`` of compute pair/gran/local
     (``id force force_normal delta``) written to that path at step 0; no
@@ -273,6 +273,12 @@ def write_input(path, data_file, params, steps, dump_forces=None,
     if count_contacts:
         _contact_count_block(a, p)
 
+    if warmup > 0:  # untimed steps first: the timed run's "Loop time" is the last one printed
+        a("")
+        a("# warm-up (untimed)")
+        _thermo(a, "step atoms ke")
+        a("thermo          %d" % warmup)
+        a("run %d" % warmup)
     a("")
     a("# timed run")
     _thermo(a, "step atoms ke")
