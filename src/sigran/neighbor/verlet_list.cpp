@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
-#include <new>
 #include <limits>
+#include <new>
 #include <stdexcept>
 
 #ifdef _OPENMP
@@ -238,6 +238,7 @@ void NeighborList::renumber(const std::vector<int32_t>& new_of_old) {
 void* allocate_pages(std::size_t bytes) {
   // The block, and before it the pointer malloc returned, within an allocation a page and a pointer larger.
   constexpr std::uintptr_t kPage = 4096;
+  if (bytes > std::numeric_limits<std::size_t>::max() - kPage - sizeof(void*)) throw std::bad_alloc();
   void* raw = std::malloc(bytes + kPage + sizeof(void*));
   if (raw == nullptr) throw std::bad_alloc();
   const std::uintptr_t block = (reinterpret_cast<std::uintptr_t>(raw) + sizeof(void*) + kPage - 1) & ~(kPage - 1);
