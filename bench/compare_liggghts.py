@@ -259,6 +259,8 @@ def main():
     ap.add_argument("--skip-liggghts-timing", action="store_true", help="time SiGran only (after a change)")
     ap.add_argument("--check-only", action="store_true", help="the force check only, no timing (the test suite's use)")
     a = ap.parse_args()
+    if a.warmup < 0:
+        fail("--warmup %d: must be 0 or more (untimed steps)" % a.warmup)
     if not os.access(a.sigran_bed, os.X_OK):
         fail(a.sigran_bed + ": not built (cmake --preset release && cmake --build --preset release --target sigran_bed)")
     missing = [p for p in ("liggghts", "mpirun", "/usr/bin/time") if shutil.which(p) is None]

@@ -197,7 +197,8 @@ def write_input(path, data_file, params, steps, dump_forces=None,
     """Write a LIGGGHTS input script.
 
     Without dump_forces: (optional contact count in a ``run 0``), an untimed
-    ``run warmup`` where warmup > 0, then the timed ``run steps``; thermo prints at the first and last step only.
+    ``run warmup`` where warmup > 0, then the timed ``run steps``; thermo
+    prints at the first and last step only.
     With dump_forces (a path): a ``run 0`` at the initial state whose only
     output is one ``dump local`` of compute pair/gran/local
     (``id force force_normal delta``) written to that path at step 0; no
