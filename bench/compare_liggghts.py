@@ -18,7 +18,9 @@ through LIGGGHTS's mapping, which SiGran offers as `restitution_model = "liggght
    memory, contacts per particle, and our ratio to LIGGGHTS. Both codes are bound alike, thread or rank k
    on core k (mpirun's default; OMP_PLACES=cores OMP_PROC_BIND=close here), and our 1-thread run is also
    timed on each other core: on a shared VM the cores need not be equal, and the slower one bounds what
-   2 threads can give.
+   2 threads can give. With 2 threads, also 2 independent 1-thread runs at once, one per core: what the
+   cores give when both are busy (they share a cache, memory and a host), which bounds it too. Each run
+   first takes --warmup untimed steps (default 500), in both codes alike.
 
 The table goes to stdout and, with --out, to a results file with the date, CPU and compiler. Exit status 1
 when the force check fails. Run it on a quiet machine: every figure is a ratio measured in this one run.
@@ -188,7 +190,7 @@ def force_check(sigran_bed, bed_path, work, tolerance, speed):
             "max_rel_clamped": worst_clamped, "ok": ok}
 
 
-def run_ours(sigran_bed, bed, steps, threads, core=None, warmup=0):
+def ours_command(sigran_bed, bed, steps, threads, core=None, warmup=0):
     # Under /usr/bin/time, as each LIGGGHTS rank is: getrusage() inside sigran_bed would report the peak of
     # this Python process too (Linux keeps ru_maxrss across the fork and exec), 40-150 MB more here.
     # Bound as mpirun binds LIGGGHTS's ranks (its default for 2 ranks or fewer: one rank per core from core
@@ -200,12 +202,36 @@ def run_ours(sigran_bed, bed, steps, threads, core=None, warmup=0):
     pin = [] if core is None else ["taskset", "-c", str(core)]
     cmd = pin + ["/usr/bin/time", "-f", "maxrss_kb %M", sigran_bed, "run", "--bed", bed, "--steps", str(steps),
                  "--warmup", str(warmup), "--threads", str(threads), "--restitution", str(RESTITUTION)]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    if p.returncode != 0:
-        fail("%s failed (exit %d): %s" % (" ".join(cmd), p.returncode, p.stderr.strip()[-2000:]))
-    r = json.loads(p.stdout)
-    rss = [int(m.group(1)) * 1024 for m in liggghts_io._RSS_RE.finditer(p.stderr)]
+    return cmd, env
+
+
+def ours_result(cmd, returncode, stdout, stderr):
+    if returncode != 0:
+        fail("%s failed (exit %d): %s" % (" ".join(cmd), returncode, stderr.strip()[-2000:]))
+    r = json.loads(stdout)
+    rss = [int(m.group(1)) * 1024 for m in liggghts_io._RSS_RE.finditer(stderr)]
     return r["particle_steps_per_s"], (rss[-1] if rss else r["peak_rss_bytes"]), r
+
+
+def run_ours(sigran_bed, bed, steps, threads, core=None, warmup=0):
+    cmd, env = ours_command(sigran_bed, bed, steps, threads, core, warmup)
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    return ours_result(cmd, p.returncode, p.stdout, p.stderr)
+
+
+def run_ours_at_once(sigran_bed, bed, steps, cores, warmup=0):
+    """Independent 1-thread runs started together, one bound to each of `cores`: their summed rate is what
+    these cores give when all of them are busy (a shared last-level cache, memory, the host's other guests),
+    with nothing shared between the runs. It bounds what a team of len(cores) threads can give."""
+    procs = []
+    for c in cores:
+        cmd, env = ours_command(sigran_bed, bed, steps, 1, c, warmup)
+        procs.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)))
+    rates = []
+    for cmd, p in procs:
+        stdout, stderr = p.communicate()
+        rates.append(ours_result(cmd, p.returncode, stdout, stderr)[0])
+    return sum(rates)
 
 
 def run_lig(work, data, box, n, dt, skin, steps, ranks, warmup=0):
@@ -244,9 +270,12 @@ def main():
                     help="use this bed CSV for SIZE instead of preparing one (e.g. a series' sample, sigran_bed export); "
                          "a SIZE that --sizes does not name is added to it")
     ap.add_argument("--steps", type=int, default=1000, help="timed steps per run")
-    ap.add_argument("--warmup", type=int, default=0,
-                    help="untimed steps before the timed ones, in both codes alike (excludes start-up costs: first "
-                         "touch of fresh memory, a second core woken from idle; default 0, from the bed at rest)")
+    ap.add_argument("--warmup", type=int, default=500,
+                    help="untimed steps before the timed ones, in both codes alike (default 500; 0: from the bed at "
+                         "rest). On the AMD VM of 2026-12-22 a core ran at full speed only after some 0.3-0.5 s of "
+                         "work: without a warm-up, 2 threads ran the 20 000-bead bed's first 100 steps no faster than 1 "
+                         "(1.64 ms/step both) and its 1000 steps at 0.85 ms/step, against 0.69 after a 1 s busy loop on "
+                         "both cores; LIGGGHTS's ranks keep both cores busy through its setup, ours idles the second")
     ap.add_argument("--repeats", type=int, default=3, help="runs per code and thread count (median reported)")
     ap.add_argument("--threads", default="1,2", help="thread (rank) counts")
     ap.add_argument("--tolerance", type=float, default=1e-6, help="relative agreement of the normal forces")
@@ -331,6 +360,7 @@ def main():
         out("|---|---|---|---|---|---|")
         cores = os.cpu_count() or 1
         per_core = {}  # core -> our 1-thread rates bound there (core 0: the table's 1-thread runs)
+        at_once = {}  # t -> summed rates of t independent 1-thread runs at once, one per core (run_ours_at_once)
         for t in threads:
             ours, lig = [], []
             for _ in range(a.repeats):  # interleaved, so that a drift of the machine hits both
@@ -340,6 +370,8 @@ def main():
                 if t == 1:  # the other cores, to show whether they are equal (they bound the scaling)
                     for c in range(1, min(cores, max(threads))):
                         per_core.setdefault(c, []).append(run_ours(a.sigran_bed, bed, a.steps, 1, core=c, warmup=a.warmup)[0])
+                elif t <= cores and threads[0] == 1:
+                    at_once.setdefault(t, []).append(run_ours_at_once(a.sigran_bed, bed, a.steps, range(t), a.warmup))
             if t == 1:
                 per_core[0] = [r[0] for r in ours]
             o_rate = statistics.median(r[0] for r in ours)
@@ -364,6 +396,11 @@ def main():
                 used = [statistics.median(per_core[c]) for c in range(t) if c in per_core]
                 ideal = " (%.2f of the %.3g its cores give alone)" % (o_rate / sum(used), sum(used)) if len(used) == t else ""
                 out("| SiGran | %d vs %d | %.2fx%s | | | |" % (t, threads[0], o_rate / base_rate, ideal))
+                if t in at_once:  # threads[0] == 1
+                    ceiling = statistics.median(at_once[t])
+                    out("SiGran, %d independent 1-thread runs at once on cores 0-%d: %.3g particle-steps/s in all (%.2fx "
+                        "the 1-thread rate: what these cores give busy together, nothing shared); %d threads reach %.2f of it"
+                        % (t, t - 1, ceiling, ceiling / base_rate, t, o_rate / ceiling))
         for c in sorted(per_core):
             if c > 0:
                 out("SiGran, 1 thread bound to core %d instead of core 0: %.3g particle-steps/s (%.2fx core 0's)"
