@@ -1,7 +1,11 @@
 // Simulation::advance() leaves a step's closing half kick to the next step's opening pass, which adds
-// the same two half kicks in the same order: a run of advance() calls must end in exactly the bytes of
-// the same run of step() calls, and nothing may read the state while a kick is pending.
+// the same two half kicks in the same order, and with several threads the merge of the force blocks'
+// spill with it: a run of advance() calls must end in exactly the bytes of the same run of step() calls,
+// and nothing may read the state while a kick is pending.
 #include <gtest/gtest.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include <cstring>
 #include <stdexcept>
@@ -13,15 +17,25 @@ using namespace sigran;
 
 namespace {
 
-bool same_bytes(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
+template <class T>
+bool same_bytes(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
 }
 
-}  // namespace
-
-TEST(DeferredKick, SameBytesAsCompleteSteps) {
+void same_bytes_as_complete_steps(int threads) {
+#ifdef _OPENMP
+  const int previous = omp_get_max_threads();
+  omp_set_num_threads(threads);  // the team is fixed at the first step (initialise)
+#endif
   Simulation stepped = test::settling_box();
   Simulation advanced = test::settling_box();
+  stepped.step();
+  advanced.step();
+#ifdef _OPENMP
+  omp_set_num_threads(previous);
+  ASSERT_EQ(stepped.team(), threads);
+  ASSERT_EQ(advanced.team(), threads);
+#endif
   // Through settling (list builds, contacts forming and opening); completed at irregular points, as
   // the drivers do when they read the state.
   for (int chunk = 0; chunk < 8; ++chunk) {
@@ -35,6 +49,9 @@ TEST(DeferredKick, SameBytesAsCompleteSteps) {
     ASSERT_TRUE(same_bytes(stepped.particles.velocity, advanced.particles.velocity)) << stepped.step_count();
     ASSERT_TRUE(same_bytes(stepped.particles.angular_velocity, advanced.particles.angular_velocity));
     ASSERT_TRUE(same_bytes(stepped.particles.force, advanced.particles.force));
+    // The spill's shares of the energy dissipated at each particle arrive with its force.
+    ASSERT_TRUE(same_bytes(stepped.particles.dissipated_sliding, advanced.particles.dissipated_sliding));
+    ASSERT_TRUE(same_bytes(stepped.particles.dissipated_rolling, advanced.particles.dissipated_rolling));
   }
   const EnergyBooks a = stepped.energy_report().books, b = advanced.energy_report().books;
   EXPECT_EQ(a.damping, b.damping);
@@ -48,7 +65,16 @@ TEST(DeferredKick, SameBytesAsCompleteSteps) {
   for (int s = 0; s < 250; ++s) advanced.step();
   EXPECT_FALSE(stepped.kick_pending());
   EXPECT_TRUE(same_bytes(stepped.particles.velocity, advanced.particles.velocity));
+  EXPECT_TRUE(same_bytes(stepped.particles.force, advanced.particles.force));
 }
+
+}  // namespace
+
+TEST(DeferredKick, SameBytesAsCompleteSteps) { same_bytes_as_complete_steps(1); }
+
+// Two force blocks: the spill that the lower block leaves on the upper one's particles is merged at the
+// next kick (advance) or at once (step); the bytes must not tell which.
+TEST(DeferredKick, SameBytesAsCompleteStepsTwoThreads) { same_bytes_as_complete_steps(2); }
 
 TEST(DeferredKick, StateIsNotReadWhileAKickIsPending) {
   Simulation sim = test::settling_box();

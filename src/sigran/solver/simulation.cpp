@@ -7,6 +7,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "sigran/contact/contact_law.hpp"
 
@@ -56,6 +57,15 @@ int threads_here() {  // in the enclosing parallel region (OpenMP may give fewer
 #else
   return 1;
 #endif
+}
+// This thread's share of [0, n) in the enclosing region: the contiguous ranges of schedule(static) as
+// libgomp deals them (the first n % T threads one more), so that the per-thread sums are unchanged.
+std::pair<std::int64_t, std::int64_t> thread_range(std::int64_t n) {
+  const std::int64_t t = thread_id(), threads = threads_here();
+  std::int64_t q = n / threads, extra = n % threads;
+  if (t < extra) ++q, extra = 0;
+  const std::int64_t lo = q * t + extra;
+  return {lo, lo + q};
 }
 // Stored elastic energy of one contact: normal 2/5 K_n dn^(5/2), tangential |F_ct|^2 / (2 k_t).
 void add_contact_energy(EnergyState& e, const PairParams& pp, double r_eff, double overlap,
@@ -178,7 +188,7 @@ void Simulation::advance() {
   }
   if (lists_need_rebuild()) rebuild_lists();
   update_inner_list();
-  compute_forces(true);
+  compute_forces(true, true);
   kick_pending_ = true;
   update_walls();
   time_ += time_step;
@@ -186,20 +196,45 @@ void Simulation::advance() {
 }
 
 void Simulation::complete_step() {
-  if (!kick_pending_) return;
+  if (!kick_pending_ && !merge_pending_) return;
   const auto n = static_cast<std::int64_t>(particles.size());
   const double half = 0.5 * time_step;
   Particles& p = particles;
-#pragma omp parallel for schedule(static) num_threads(team_)
-  for (std::int64_t i = 0; i < n; ++i) {
-    p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
-    p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
+  const bool merge = merge_pending_, kick = kick_pending_;
+#pragma omp parallel num_threads(team_)
+  {
+    const auto [lo, hi] = thread_range(n);
+    if (merge) merge_spill(lo, hi);
+    if (kick)
+      for (std::int64_t i = lo; i < hi; ++i) {
+        p.velocity[i] += (half * p.inv_mass[i]) * p.force[i];
+        p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
+      }
   }
-  kick_pending_ = false;
+  merge_pending_ = kick_pending_ = false;
+}
+
+void Simulation::merge_spill(std::int64_t lo, std::int64_t hi) {
+  Particles& p = particles;
+  // Block by block from the lowest: a particle receives its lower blocks' shares in block order, so the
+  // sums are those of every run with this team. A buffer's bounds (last, touched) are those of the
+  // evaluation that wrote it.
+  for (ThreadBuffers& spill : buffers_) {
+    const std::int64_t end = std::min(hi, spill.touched);
+    for (std::int64_t i = std::max(lo, spill.last); i < end; ++i) {
+      const std::int64_t k = i - spill.last;
+      p.force[i] += spill.force[k];
+      p.torque[i] += spill.torque[k];
+      p.dissipated_sliding[i] += spill.sliding[k];
+      p.dissipated_rolling[i] += spill.rolling[k];
+      spill.force[k] = spill.torque[k] = Vec3{};
+      spill.sliding[k] = spill.rolling[k] = 0.0;
+    }
+  }
 }
 
 void Simulation::require_complete(const char* what) const {
-  if (kick_pending_)
+  if (kick_pending_ || merge_pending_)
     throw std::logic_error(std::string("Simulation::") + what +
                            ": the last step's closing half kick is pending (advance()); call complete_step() first");
 }
@@ -212,13 +247,16 @@ void Simulation::kick_and_drift() {
   const Vec3* __restrict__ at_build = position_at_build_.data();
   for (auto& b : buffers_) b.gravity_power = 0.0;  // a region given fewer threads leaves some unwritten
   double moved2 = 0.0;
-  const bool pending = kick_pending_;
-  kick_pending_ = false;
+  const bool pending = kick_pending_, merge = merge_pending_;
+  kick_pending_ = merge_pending_ = false;
 #pragma omp parallel num_threads(team_) reduction(max : moved2)
   {
     double power = 0.0;
-#pragma omp for schedule(static)
-    for (std::int64_t i = 0; i < n; ++i) {
+    const auto [lo, hi] = thread_range(n);
+    // The last evaluation's shares on partners in higher blocks, added where the thread is about to
+    // kick them (advance() defers the merge here: no barrier and no pass of its own).
+    if (merge) merge_spill(lo, hi);
+    for (std::int64_t i = lo; i < hi; ++i) {
       // The last step's closing half kick first, written as complete_step() writes it (so that the
       // compiler contracts both alike into fused multiply-adds): the same bytes as two passes.
       if (pending) {
@@ -671,9 +709,17 @@ void Simulation::wall_contact_inside(ThreadBuffers& buf, const Wall& wall, std::
   wall_torque -= cross(point - wall.center, c.force) + c.rolling_torque;
 }
 
-void Simulation::compute_forces(bool integrate_rotation) {
+void Simulation::compute_forces(bool integrate_rotation, bool defer_merge) {
   const auto n = static_cast<std::int64_t>(particles.size());
   const bool periodic = domain.any_periodic();
+  if (merge_pending_) {  // not left by any caller (advance() kicks first); the buffers must be zero below
+#pragma omp parallel num_threads(team_)
+    {
+      const auto [lo, hi] = thread_range(n);
+      merge_spill(lo, hi);
+    }
+    merge_pending_ = false;
+  }
   // One segment of contacts per force block (below); split again when the blocks moved (particles
   // added, a checkpoint or a renumbering read).
   if (block_start_.size() != static_cast<std::size_t>(team_) + 1 || block_start_.back() != n) balance_blocks();
@@ -727,6 +773,7 @@ void Simulation::compute_forces(bool integrate_rotation) {
         buf.bounds_last = buf.last;
       }
       // Spill range [last, touched), stored from index 0; it grows only after a list build extends it.
+      // All zero here: the merge that reads an entry zeroes it (merge_spill), and nothing else writes it.
       const auto spill = static_cast<std::size_t>(buf.touched - buf.last);
       if (buf.force.size() < spill) {
         buf.force.resize(spill);
@@ -734,10 +781,6 @@ void Simulation::compute_forces(bool integrate_rotation) {
         buf.sliding.resize(spill);
         buf.rolling.resize(spill);
       }
-      std::fill_n(buf.force.begin(), spill, Vec3{});
-      std::fill_n(buf.torque.begin(), spill, Vec3{});
-      std::fill_n(buf.sliding.begin(), spill, 0.0);
-      std::fill_n(buf.rolling.begin(), spill, 0.0);
       std::fill(buf.wall_force.begin(), buf.wall_force.end(), Vec3{});
       std::fill(buf.wall_torque.begin(), buf.wall_torque.end(), Vec3{});
       buf.d_sliding = buf.d_rolling = buf.d_damping = 0.0;
@@ -761,25 +804,16 @@ void Simulation::compute_forces(bool integrate_rotation) {
       else
         one_material ? wall_forces<true, false>(buf) : wall_forces<false, false>(buf);
     }
+    // Each block adds what the blocks below it left for its particles; deferred, the next kick does it
+    // (kick_and_drift, complete_step): the same sums without this barrier and without a pass in which
+    // the bottom block's thread waits (at 20 000 beads on 2 threads, the merge took 7 us a step).
+    if (!defer_merge) {
 #pragma omp barrier
-    // Each block adds what the blocks below it left for its particles, in block order (so the sums are
-    // the same at every run with this team).
-    Particles& p = particles;
-    for (int block = thread_id(); block < team_; block += threads_here()) {
-      const std::int64_t first = block_start_[block], last = block_start_[block + 1];
-      for (int lower = 0; lower < block; ++lower) {
-        const ThreadBuffers& spill = buffers_[lower];
-        const std::int64_t end = std::min(last, spill.touched);
-        for (std::int64_t i = std::max(first, spill.last); i < end; ++i) {
-          const std::int64_t k = i - spill.last;
-          p.force[i] += spill.force[k];
-          p.torque[i] += spill.torque[k];
-          p.dissipated_sliding[i] += spill.sliding[k];
-          p.dissipated_rolling[i] += spill.rolling[k];
-        }
-      }
+      for (int block = thread_id(); block < team_; block += threads_here())
+        merge_spill(block_start_[block], block_start_[block + 1]);
     }
   }
+  merge_pending_ = defer_merge && team_ > 1;
   contacts_ = 0;
   for (std::size_t w = 0; w < walls.size(); ++w) {
     walls[w].force_from_particles = {};
@@ -925,7 +959,7 @@ void Simulation::save(BinaryWriter& out) const {
 }
 
 void Simulation::load(BinaryReader& in) {
-  kick_pending_ = false;  // what was held before is replaced whole
+  kick_pending_ = merge_pending_ = false;  // what was held before is replaced whole
   const auto tag = in.get<std::uint64_t>();
   if (tag != kSimulationTag && tag != kSimulationTagV1)
     in.fail("not a SiGran simulation state (or another version)");

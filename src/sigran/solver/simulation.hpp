@@ -67,11 +67,13 @@ class Simulation {
   // A step whose closing half kick (v += dt/2 F/m, the same for the spins) is left pending: the next
   // step() or advance() applies it in its opening pass, which adds the same half kick twice, so the
   // bytes are those of step() and one pass over the particles is saved (1.10x at 100 000 beads on 1
-  // thread; within the machine's drift at 20 000). Until then the velocities and spins are half a kick
-  // behind: call complete_step() before reading them; energy_state(), energy_report() and save() refuse
-  // a pending kick (std::logic_error).
+  // thread; within the machine's drift at 20 000). With several threads the merge of what each force
+  // block left on the particles of the blocks above waits with it (the same sums, one barrier less).
+  // Until then the velocities and spins are half a kick behind and some forces and dissipated energies
+  // lack those shares: call complete_step() before reading them; energy_state(), energy_report() and
+  // save() refuse a pending kick (std::logic_error).
   void advance();
-  void complete_step();  // applies a pending closing half kick; nothing otherwise
+  void complete_step();  // applies a pending merge and closing half kick; nothing otherwise
   bool kick_pending() const { return kick_pending_; }
   void run(std::uint64_t steps) {  // steps steps, complete at the end
     for (std::uint64_t s = 0; s < steps; ++s) advance();
@@ -203,7 +205,8 @@ class Simulation {
 
   struct alignas(64) ThreadBuffers {
     // Spill: what the block's contacts put on partners above the block, particle last + k at index k
-    // (the block's own particles are written directly); merged in block order after the force loop.
+    // (the block's own particles are written directly); merged in block order after the force loop or
+    // at the next kick (merge_spill).
     std::vector<Vec3> force, torque;
     std::vector<double> sliding, rolling;
     std::vector<Vec3> wall_force, wall_torque;
@@ -237,7 +240,12 @@ class Simulation {
   // rotation is an output that no force reads, so it is advanced where the force loop visits each
   // particle's row and has its spin at hand rather than in kick_and_drift's stream, which is bound by
   // memory bandwidth at 20 000 beads (1.016x there, 1.010x at 100 000; the same bytes).
-  void compute_forces(bool integrate_rotation = false);
+  // defer_merge (advance()): the spill buffers' shares are left for the next kick (merge_pending_).
+  void compute_forces(bool integrate_rotation = false, bool defer_merge = false);
+  // Adds to particles [lo, hi) the spill of the blocks below theirs, in block order, and zeroes every
+  // entry it reads: a force evaluation's spill is read once by the passes over [0, n) together, so the
+  // buffers are all zero again before the next evaluation, which needs no pass to clear them.
+  void merge_spill(std::int64_t lo, std::int64_t hi);
   template <bool Periodic, bool OneMaterial, bool Prefetch>
   void pair_forces(ThreadBuffers& buf, const ContactSegment& previous, bool integrate_rotation);
   // Wall: contacts of particle i (first) with a wall, d from the wall's nearest point to the centre.
@@ -288,6 +296,7 @@ class Simulation {
   bool initialised_ = false;
   bool prefetch_now_ = false;  // this step's force loop prefetches (compute_forces, from prefetch_partners)
   bool kick_pending_ = false;  // advance() left the closing half kick to the next pass (not saved: save() refuses it)
+  bool merge_pending_ = false;  // ... and the spill's merge with it (compute_forces; with kick_pending_)
   void require_complete(const char* what) const;
   bool automatic_time_step_ = false;
   int particle_material_ = 0;  // the particles' one material; -1 when they have several
