@@ -35,6 +35,12 @@ target_compile_definitions(sigran PUBLIC TOML_EXCEPTIONS=1)
 # No code reads errno after a math call: without this every std::sqrt in the contact law carries a test
 # and a library call for negative arguments (perf: about 4 % of the pair loop). Results are unchanged.
 target_compile_options(sigran PUBLIC -fno-math-errno)
+# Every function of the library starts on a 64-byte line, so that where a hot loop falls against the
+# core's fetch lines is fixed by its own function, not by the size of whatever the linker put before it:
+# on the AMD VM of 2026-12-22, a few lines added to sigran_bed's main() made the 2-thread step of the
+# 20 000-bead bed 15 % slower (the second block's gather at 1.5x the first's) and a few more undid it.
+# Aligned, every such variant ran at the fast rate; 1 thread and the 100 000-bead bed were unchanged.
+target_compile_options(sigran PRIVATE -falign-functions=64)
 
 add_executable(sigran_cli apps/sigran.cpp)
 set_target_properties(sigran_cli PROPERTIES OUTPUT_NAME sigran)
