@@ -84,7 +84,7 @@ TEST(NeighborList, RebuildKeepsContactsAndListsEveryTouchingPair) {
   nl.build(p, d, {}, skin);
   std::vector<PairContact> tagged;
   for (const auto& [i, j] : listed_pairs(nl))
-    tagged.push_back({i, j, {Vec3{double(i), double(j), 1.0}, 1.0, {}}});
+    tagged.push_back({i, j, {Vec3{double(i), double(j), 1.0}, 1.0, {}, {}}});
   const auto half = static_cast<int32_t>(p.size() / 2);
   nl.contacts.assign(tagged, {0, half, static_cast<int32_t>(p.size())});
   ASSERT_EQ(nl.contacts.segments.size(), 2u);

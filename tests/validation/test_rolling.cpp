@@ -144,3 +144,36 @@ TEST(Rolling, RollingResistanceDeceleratesThenStopsWithoutChatter) {
   const double z = p.position[0].z;
   EXPECT_LT(std::fabs(p.velocity[0].z), (std::nextafter(z, 1.0) - z) / sim.time_step);
 }
+
+TEST(Rolling, RollingBookIsTheEnergyTheTorqueRemoves) {
+  // Spinning about the contact normal (no slip: w x n = 0), the sphere is stopped by the rolling torque
+  // alone: mu_r m g, then the cap I |w| / dt in the last step. Nothing else moves, so the rolling book
+  // must equal the rotational energy lost. mu_r = 1e-4 m and w0 = 0.05 rad/s stop it in ~100 steps.
+  // Measured from the end of the first step: the initial evaluation books its torque's work over a
+  // whole step where it acts for half of one (1/2 dt M w0 at the start of any run: 1 % of this test's
+  // energy, nothing in a real one). A constant torque is booked alike by the old form (|M| |w| dt) and
+  // the trapezoidal one; they part where the torque changes from step to step, as under the cap in a
+  // sheared packing (EnergyClosure.* shows that case). Measured 2.4e-5: bound 1e-3.
+  const SingleThread one_thread;
+  const double mu_r = 1e-4, w0 = 0.05;
+  Simulation sim;
+  set_up_on_floor(sim, mu_r, {}, {0.0, 0.0, w0});
+  const double m = sphere_mass(kRadius, kDensity), inertia = 0.4 * m * kRadius * kRadius;
+  const double t_stop = inertia * w0 / (mu_r * m * kGravity);
+  sim.step();
+  const double w1 = sim.particles.angular_velocity[0].z, booked1 = sim.energy_report().books.rolling;
+  int steps = 1;
+  while (sim.particles.angular_velocity[0].z > 0.0 && sim.time() < 2.0 * t_stop) {
+    sim.step();
+    ++steps;
+  }
+  const double t_stopped = sim.time();
+  for (int s = 0; s < 100; ++s) sim.step();  // at rest: a capped torque on a zero spin books nothing
+  const double booked = sim.energy_report().books.rolling - booked1;
+  const double lost = 0.5 * inertia * w1 * w1;
+  std::printf("  stopped after %d steps (t %.3e s, pred %.3e): rolling book %.9e J, 1/2 I w1^2 %.9e J (%+.1e)\n",
+              steps, t_stopped, t_stop, booked, lost, booked / lost - 1.0);
+  EXPECT_NEAR(t_stopped / t_stop, 1.0, 0.05);  // ~100 steps, the last few under the cap (measured +2 %)
+  EXPECT_NEAR(booked / lost, 1.0, 1e-3);
+  EXPECT_LT(std::fabs(sim.particles.angular_velocity[0].z), 1e-12 * w0);
+}

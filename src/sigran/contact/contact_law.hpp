@@ -100,9 +100,14 @@ struct ContactForces {
   out.dissipated_damping = -0.5 * dt * dot(damping_force + h.damping_force, g.v_rel);
   h.damping_force = damping_force;
 
+  // The rolling torque's work, booked as the damping's: half with w_{k-1/2} now, half with w_{k+1/2} at
+  // the next step. Booked as |M| |w_r| dt (the spin before the kick), a capped torque, which stops the
+  // relative spin within the step, counted twice the energy it removed (a sheared sample's books then
+  // failed to close by up to half of the rolling term).
   const rolling::Result roll = rolling::resistance(p.rolling_friction, fn_el, g.w_rel, g.inertia_eff, dt);
   out.rolling_torque = roll.torque_on_i;
-  out.dissipated_rolling = roll.dissipated;
+  out.dissipated_rolling = -0.5 * dt * dot(roll.torque_on_i + h.rolling_torque, g.w_rel);
+  h.rolling_torque = roll.torque_on_i;
   return out;
 }
 
@@ -111,11 +116,15 @@ inline ContactForces contact_force(const PairParams& p, const ContactGeometry& g
   return contact_force(pair_constants(p), g, h, dt);
 }
 
-// A contact that opens this step: the second half of its last damping work, with the current v_rel.
-inline double close_contact(TangentialHistory& h, const Vec3& v_rel, double dt) {
-  const double d = -0.5 * dt * dot(h.damping_force, v_rel);
+// A contact that opens this step: the second half of its last damping and rolling work (J), with the
+// current v_rel and w_rel.
+struct ClosedContact {
+  double damping = 0.0, rolling = 0.0;
+};
+inline ClosedContact close_contact(TangentialHistory& h, const Vec3& v_rel, const Vec3& w_rel, double dt) {
+  const ClosedContact c{-0.5 * dt * dot(h.damping_force, v_rel), -0.5 * dt * dot(h.rolling_torque, w_rel)};
   h = {};
-  return d;
+  return c;
 }
 
 }  // namespace sigran

@@ -2,7 +2,8 @@
 //   k_t = 8 G* sqrt(R* dn); dF = -k_t v_t dt; the stored force is carried onto the current tangent plane
 //   every step (projected, magnitude kept) and rescaled by k_t(new)/k_t(old) when the overlap decreases,
 //   so that loading-unloading cycles of an elastic contact neither create nor destroy energy.
-// History layout: the stored spring force and the k_t of the previous step (0 = fresh contact).
+// History layout: the stored spring force and the k_t of the previous step (0 = fresh contact), and the
+// last step's damping force and rolling torque (for the books).
 #pragma once
 
 #include <cmath>
@@ -17,6 +18,8 @@ struct TangentialHistory {
   // N, damping force applied last step: its work is booked half then and half this step (see
   // contact_law.hpp), which is exact for the kick-drift-kick integrator.
   Vec3 damping_force;
+  // N m, rolling torque on i applied last step: its work is booked the same way (half then, half now).
+  Vec3 rolling_torque;
 };
 
 namespace mindlin {

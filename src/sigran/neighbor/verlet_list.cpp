@@ -211,6 +211,7 @@ void NeighborList::renumber(const std::vector<int32_t>& new_of_old) {
       std::swap(c.i, c.j);
       c.history.spring_force = -c.history.spring_force;
       c.history.damping_force = -c.history.damping_force;
+      c.history.rolling_torque = -c.history.rolling_torque;
     }
   }
   std::sort(all.begin(), all.end(),

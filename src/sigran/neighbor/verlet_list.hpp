@@ -24,9 +24,24 @@ struct PairList {
 };
 
 // A pair that touched at the last force evaluation, with its contact history (forces act on i).
-struct alignas(64) PairContact {  // one cache line each (64 bytes)
+// 88 bytes, not padded to two cache lines: the force loop streams the segments in order, so bytes, not
+// line boundaries, are what it pays for.
+struct PairContact {
   int32_t i = 0, j = 0;  // i < j
   TangentialHistory history;
+};
+
+// The history as checkpoints held it before 2026-12-22 (no rolling torque), read and converted: the
+// first step after such a resume books its rolling work from a zero last torque, as a new contact does.
+struct TangentialHistoryV2 {
+  Vec3 spring_force;
+  double stiffness = 0.0;
+  Vec3 damping_force;
+  TangentialHistory upgraded() const { return {spring_force, stiffness, damping_force, {}}; }
+};
+struct alignas(64) PairContactV2 {
+  int32_t i = 0, j = 0;
+  TangentialHistoryV2 history;
 };
 
 // Storage that starts on a page boundary (4096 bytes), for the contact segments below. Where the heap
@@ -107,21 +122,26 @@ class NeighborList {
     }
     out.template put<std::uint64_t>(builds);
   }
+  // layout: 1, before 2026-12-15 (a history for every listed pair; the touching ones have a non-zero
+  // stiffness); 2, before 2026-12-22 (TangentialHistoryV2); 3, now. Older ones are converted on reading.
   template <class Reader>
-  // per_entry_history: the layout before 2026-12-15 (a history for every listed pair; the touching ones
-  // have a non-zero stiffness), converted on reading.
-  void load(Reader& in, bool per_entry_history = false) {
+  void load(Reader& in, int layout = 3) {
     in.get(pairs.offsets);
     in.get(pairs.neighbors);
     std::vector<PairContact> all;
-    if (per_entry_history) {
-      std::vector<TangentialHistory> history;
+    if (layout == 1) {
+      std::vector<TangentialHistoryV2> history;
       in.get(history);
       if (history.size() != pairs.neighbors.size()) in.fail("contact history does not match the pair list");
       for (std::size_t i = 0; i + 1 < pairs.offsets.size(); ++i)
         for (int32_t k = pairs.offsets[i]; k < pairs.offsets[i + 1]; ++k)
           if (k >= 0 && static_cast<std::size_t>(k) < history.size() && history[k].stiffness != 0.0)
-            all.push_back({static_cast<int32_t>(i), pairs.neighbors[k], history[k]});
+            all.push_back({static_cast<int32_t>(i), pairs.neighbors[k], history[k].upgraded()});
+    } else if (layout == 2) {
+      std::vector<PairContactV2> old;
+      in.get(old);
+      all.reserve(old.size());
+      for (const PairContactV2& c : old) all.push_back({c.i, c.j, c.history.upgraded()});
     } else {
       in.get(all);
     }
@@ -129,7 +149,14 @@ class NeighborList {
     walls.resize(in.template get<std::uint64_t>());
     for (WallList& w : walls) {
       in.get(w.particles);
-      in.get(w.history);
+      if (layout < 3) {
+        std::vector<TangentialHistoryV2> old;
+        in.get(old);
+        w.history.clear();
+        for (const TangentialHistoryV2& h : old) w.history.push_back(h.upgraded());
+      } else {
+        in.get(w.history);
+      }
     }
     builds = in.template get<std::uint64_t>();
   }

@@ -332,7 +332,8 @@ void Simulation::pair_forces(ThreadBuffers& buf, const ContactSegment& previous,
   const Particles& p = particles;
   const PairList& list = scanned_list();
   const double dt = time_step;
-  double d_damping = 0.0;  // of contacts that open: the second half of their last damping work
+  // Of contacts that open: the second half of their last damping and rolling work.
+  double d_damping = 0.0, d_rolling = 0.0;
   // Raw, non-aliasing pointers: through the std::vectors the compiler must assume that every store may
   // have changed a vector's own data pointer.
   const Vec3* __restrict__ position = p.position.data();
@@ -342,6 +343,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const ContactSegment& previous,
   const double* __restrict__ inv_mass = p.inv_mass.data();
   const double* __restrict__ inv_inertia = p.inv_inertia.data();
   Vec3* __restrict__ rotation = particles.rotation.data();
+  double* __restrict__ rolling_of = particles.dissipated_rolling.data();
   const std::int32_t* __restrict__ material = p.material.data();
   const std::int32_t* __restrict__ offsets = list.offsets.data();
   const std::int32_t* __restrict__ neighbors = list.neighbors.data();
@@ -358,7 +360,11 @@ void Simulation::pair_forces(ThreadBuffers& buf, const ContactSegment& previous,
     const Vec3 nn = (1.0 / norm(d)) * d;
     const Vec3 v_rel = velocity[c.i] - velocity[c.j] - cross(radius[c.i] * spin[c.i] + radius[c.j] * spin[c.j], nn);
     TangentialHistory h = c.history;
-    d_damping += close_contact(h, v_rel, dt);
+    const ClosedContact closed = close_contact(h, v_rel, spin[c.i] - spin[c.j], dt);
+    d_damping += closed.damping;
+    d_rolling += closed.rolling;
+    // All on i, the block's own particle (j may lie above the block, beyond this step's spill range).
+    rolling_of[c.i] += closed.rolling;
   };
   const bool spill = buf.touched > buf.last;  // some partner above the block (not with one thread)
   // The rest of a touching pair's input, gathered once the batch is full: the scan itself stays free of
@@ -397,6 +403,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const ContactSegment& previous,
     b.hfx[c] = h.spring_force.x, b.hfy[c] = h.spring_force.y, b.hfz[c] = h.spring_force.z;
     b.hk[c] = h.stiffness;
     b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
+    b.hrx[c] = h.rolling_torque.x, b.hry[c] = h.rolling_torque.y, b.hrz[c] = h.rolling_torque.z;
   };
   auto flush = [&] {
     // Where the partners come from memory (prefetching), in two loops: each loop's body is shorter, so
@@ -461,6 +468,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const ContactSegment& previous,
   if (count > 0) flush();
   while (next_previous < previous.size()) close(previous[next_previous++]);
   buf.d_damping += d_damping;
+  buf.d_rolling += d_rolling;
 }
 
 template <bool OneMaterial, bool Wall, class Batch>
@@ -496,10 +504,12 @@ void Simulation::evaluate_batch(Batch& b, const PairConstants& one_material) con
     h.spring_force = {b.hfx[c], b.hfy[c], b.hfz[c]};
     h.stiffness = b.hk[c];
     h.damping_force = {b.hdx[c], b.hdy[c], b.hdz[c]};
+    h.rolling_torque = {b.hrx[c], b.hry[c], b.hrz[c]};
     const ContactForces out = contact_force(pc, g, h, dt);
     b.hfx[c] = h.spring_force.x, b.hfy[c] = h.spring_force.y, b.hfz[c] = h.spring_force.z;
     b.hk[c] = h.stiffness;
     b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
+    b.hrx[c] = h.rolling_torque.x, b.hry[c] = h.rolling_torque.y, b.hrz[c] = h.rolling_torque.z;
     b.fx[c] = out.force.x, b.fy[c] = out.force.y, b.fz[c] = out.force.z;
     if constexpr (Wall) {
       b.nx[c] = out.n_cross_ft.x, b.ny[c] = out.n_cross_ft.y, b.nz[c] = out.n_cross_ft.z;
@@ -548,7 +558,11 @@ void Simulation::add_batch(ThreadBuffers& buf) {
     // for writing (1.02-1.04x at 100k), not left to the read a plain store makes first.
     if (Prefetch && next.size() + kHistoryWriteAhead < next.capacity())
       __builtin_prefetch(next.data() + next.size() + kHistoryWriteAhead, 1);
-    next.push_back({i, j, {{b.hfx[c], b.hfy[c], b.hfz[c]}, b.hk[c], {b.hdx[c], b.hdy[c], b.hdz[c]}}});
+    next.push_back({i, j,
+                    {{b.hfx[c], b.hfy[c], b.hfz[c]},
+                     b.hk[c],
+                     {b.hdx[c], b.hdy[c], b.hdz[c]},
+                     {b.hrx[c], b.hry[c], b.hrz[c]}}});
     const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
     const Vec3 torque_i{b.tx[c], b.ty[c], b.tz[c]}, torque_j{b.nx[c], b.ny[c], b.nz[c]};  // evaluate_batch
     const bool own = !Spill || j < last;  // a select, not a branch
@@ -597,6 +611,7 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
         h.spring_force = {b.hfx[c], b.hfy[c], b.hfz[c]};
         h.stiffness = b.hk[c];
         h.damping_force = {b.hdx[c], b.hdy[c], b.hdz[c]};
+        h.rolling_torque = {b.hrx[c], b.hry[c], b.hrz[c]};
         const Vec3 f{b.fx[c], b.fy[c], b.fz[c]};
         const Vec3 roll{b.tx[c], b.ty[c], b.tz[c]};
         const double ri = b.ri[c];
@@ -644,8 +659,11 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
         if (h.stiffness != 0.0) {  // opened this step
           if (!near)
             wall_contact(wall, p.position[i], ri, std::numeric_limits<double>::max(), normal, overlap);
-          buf.d_damping += close_contact(
-              h, p.velocity[i] - wall.velocity - cross(ri * p.angular_velocity[i], normal), dt);
+          const ClosedContact closed = close_contact(
+              h, p.velocity[i] - wall.velocity - cross(ri * p.angular_velocity[i], normal), p.angular_velocity[i], dt);
+          buf.d_damping += closed.damping;
+          buf.d_rolling += closed.rolling;
+          particles.dissipated_rolling[i] += closed.rolling;
         }
         continue;
       }
@@ -672,6 +690,7 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
       b.hfx[c] = h.spring_force.x, b.hfy[c] = h.spring_force.y, b.hfz[c] = h.spring_force.z;
       b.hk[c] = h.stiffness;
       b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
+      b.hrx[c] = h.rolling_torque.x, b.hry[c] = h.rolling_torque.y, b.hrz[c] = h.rolling_torque.z;
       if constexpr (!OneMaterial) b.set_constants(c, pairs.constants(p.material[i], wall.material));
       if (b.count == ContactBatch::kCapacity) flush();
     }
@@ -889,7 +908,8 @@ namespace {
 // "SIGRANS2": the layout below (2026-12-15: contact history per touching pair, block bounds); "SIGRANS1",
 // with a history per listed pair and no block bounds, is still read (converted).
 constexpr std::uint64_t kSimulationTagV1 = 0x53494752414e5331ull;
-constexpr std::uint64_t kSimulationTag = 0x53494752414e5332ull;
+constexpr std::uint64_t kSimulationTagV2 = 0x53494752414e5332ull;  // before the rolling torque history
+constexpr std::uint64_t kSimulationTag = 0x53494752414e5333ull;
 
 void put_wall(BinaryWriter& out, const Wall& w) {
   out.put(w.name);
@@ -961,9 +981,10 @@ void Simulation::save(BinaryWriter& out) const {
 void Simulation::load(BinaryReader& in) {
   kick_pending_ = merge_pending_ = false;  // what was held before is replaced whole
   const auto tag = in.get<std::uint64_t>();
-  if (tag != kSimulationTag && tag != kSimulationTagV1)
+  if (tag != kSimulationTag && tag != kSimulationTagV2 && tag != kSimulationTagV1)
     in.fail("not a SiGran simulation state (or another version)");
   const bool v1 = tag == kSimulationTagV1;
+  const int layout = v1 ? 1 : tag == kSimulationTagV2 ? 2 : 3;
   pairs.load(in);
   Particles& p = particles;
   in.get(p.position);
@@ -991,7 +1012,7 @@ void Simulation::load(BinaryReader& in) {
   in.get(domain);
   in.get(gravity);
   for (double* x : {&time_step, &time_step_fraction, &skin, &time_, &rayleigh_dt_}) in.get(*x);
-  lists_.load(in, v1);
+  lists_.load(in, layout);
   in.get(position_at_build_);
   block_start_.clear();  // v1: balanced at the first force evaluation
   if (!v1) in.get(block_start_);

@@ -159,6 +159,7 @@ class Simulation {
     alignas(64) double inv_mass[kCapacity], inv_inertia[kCapacity];
     alignas(64) double hfx[kCapacity], hfy[kCapacity], hfz[kCapacity], hk[kCapacity];
     alignas(64) double hdx[kCapacity], hdy[kCapacity], hdz[kCapacity];
+    alignas(64) double hrx[kCapacity], hry[kCapacity], hrz[kCapacity];
     // Pair constants, filled only when the particles are of more than one material.
     alignas(64) double kn[kCapacity], kt[kCapacity], cn[kCapacity], ct[kCapacity], mu_s[kCapacity],
         mu_r[kCapacity];
