@@ -2,7 +2,9 @@
 // stress of N steps, the advance spread over the next N), its speed cap, and its checkpoint round trip.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <string>
 #include <vector>
@@ -85,5 +87,76 @@ TEST(PaperServo, CheckpointMidIntervalContinuesIdentically) {
   for (int k = 10; k < 40; ++k) {
     const Wall wall = platen_under(load_at(k));
     EXPECT_EQ(copy->velocity(wall, 0.0, kDt).z, servo.velocity(wall, 0.0, kDt).z) << "step " << k;
+  }
+}
+
+// The stiffness servo (StiffnessServo) against a model bed: no load until the platen has travelled `gap`,
+// then a Hertzian bed F = K_ref (z / z_ref)^(3/2) (the tangent stiffness grows as the load does), with
+// the load answering the platen's position at once (a bed lighter than the servo is slow). It approaches
+// at its cap, measures the stiffness as it loads, and settles on the target.
+namespace {
+struct ModelBed {
+  double gap, k_ref, z_ref;  // m, N/m, m
+  double load(double travel) const {
+    const double z = travel - gap;
+    return z > 0.0 ? k_ref * z_ref * std::pow(z / z_ref, 1.5) : 0.0;
+  }
+  double tangent(double travel) const { return 1.5 * k_ref * std::sqrt(std::max(travel - gap, 0.0) / z_ref); }
+};
+Wall platen_loaded(double force) {
+  Wall w;
+  w.n = {0, 0, -1};
+  w.force_from_particles = {0, 0, force};
+  return w;
+}
+}  // namespace
+
+TEST(StiffnessServo, ApproachesAtItsCapThenSettlesOnTheTarget) {
+  const double target = 600.0, cap = 2.0, mass = 0.09, dt = 5e-8;  // N, m/s, kg, s: the paper's box
+  const ModelBed bed{1e-3, 3e7, 2e-5};  // 1 mm of free travel; 3e7 N/m at 20 um into the bed
+  // The initial estimate 10 times too stiff: the measured stiffness must take over.
+  StiffnessServo servo(target, cap, mass, 3e8);
+  double travel = 0.0, speed = 0.0;
+  int steps = 0, reached = -1, steps_at_cap = 0;
+  double worst_after = 0.0;
+  for (; steps < 60000; ++steps) {
+    const double f = bed.load(travel);
+    speed = -servo.velocity(platen_loaded(f), 0.0, dt).z;  // along n = -z: positive advances
+    if (speed == cap) ++steps_at_cap;
+    travel += speed * dt;
+    if (reached < 0 && std::fabs(f / target - 1.0) < 0.01) reached = steps;
+    if (reached >= 0 && steps > reached + 20000) worst_after = std::max(worst_after, std::fabs(f / target - 1.0));
+  }
+  const double z_target = bed.gap + bed.z_ref * std::pow(target / (bed.k_ref * bed.z_ref), 2.0 / 3.0);
+  std::printf("  within 1 %% after %d steps (%d at the cap); stiffness in use %.3e N/m (tangent at the target "
+              "%.3e); worst error over the last 20 000 steps %.1e; travel %.6e m (target %.6e)\n",
+              reached, steps_at_cap, servo.stiffness(), bed.tangent(z_target), worst_after, travel, z_target);
+  EXPECT_TRUE(servo.measured());
+  EXPECT_GE(steps_at_cap, static_cast<int>(0.9 * bed.gap / (cap * dt)));  // the free travel at the cap
+  EXPECT_GT(reached, 0);
+  EXPECT_LT(reached, 40000);  // the budget is 50 000 steps for the whole consolidation
+  EXPECT_LT(worst_after, 1e-3);
+  // The tangent near the target, not the 10x estimate: within a factor 2 of the bed's (it is measured
+  // over a half response time below the target).
+  EXPECT_GT(servo.stiffness(), 0.5 * bed.tangent(z_target));
+  EXPECT_LT(servo.stiffness(), 2.0 * bed.tangent(z_target));
+}
+
+TEST(StiffnessServo, CheckpointContinuesIdentically) {
+  const ModelBed bed{1e-4, 3e7, 2e-5};
+  StiffnessServo servo(600.0, 2.0, 0.09, 3e7);
+  double travel = 0.0;
+  for (int k = 0; k < 3000; ++k) travel -= servo.velocity(platen_loaded(bed.load(travel)), 0.0, 5e-8).z * 5e-8;
+  BinaryWriter w;
+  servo.save(w);
+  const std::string bytes = w.take();
+  BinaryReader in(bytes, "servo state");
+  const std::shared_ptr<WallController> copy = load_controller(in);
+  EXPECT_TRUE(in.at_end());
+  for (int k = 0; k < 3000; ++k) {
+    const Wall wall = platen_loaded(bed.load(travel));
+    const double v = servo.velocity(wall, 0.0, 5e-8).z;
+    ASSERT_EQ(copy->velocity(wall, 0.0, 5e-8).z, v) << "step " << k;
+    travel -= v * 5e-8;
   }
 }

@@ -66,10 +66,12 @@ TEST(ShearConfig, PaperExampleIsTheFullScaleTest) {
   EXPECT_DOUBLE_EQ(s.damping_ratio, 1.0);
   EXPECT_DOUBLE_EQ(s.deposition_friction, 0.05);
   EXPECT_DOUBLE_EQ(s.deposition_youngs_modulus, 5e6);
-  EXPECT_EQ(s.servo, ServoKind::Paper);
-  EXPECT_EQ(s.servo_update_steps, 1);  // the paper's literal eq. 7
+  EXPECT_EQ(s.servo, ServoKind::Stiffness);  // eq. 7 chatters at real stiffness
+  EXPECT_DOUBLE_EQ(s.platen_max_speed, 2.0);
   EXPECT_EQ(s.max_consolidation_steps, 0u);
-  EXPECT_DOUBLE_EQ(s.shear_displacement, 8e-3);
+  EXPECT_EQ(s.damping_integration, Simulation::DampingIntegration::Implicit);
+  EXPECT_DOUBLE_EQ(s.time_step_fraction, 0.2);
+  EXPECT_DOUBLE_EQ(s.shear_displacement, 10e-3);
   EXPECT_DOUBLE_EQ(s.inertial_number, 1e-3);
   EXPECT_DOUBLE_EQ(s.shear_velocity, 0.0);
   EXPECT_NE(c.description.find("102248"), std::string::npos) << c.description;
@@ -332,7 +334,12 @@ INSTANTIATE_TEST_SUITE_P(
         BadShearInput{"NegativeFriction", kHead + "[contact]\nwall_friction = -0.1\n", {},
                       "bad.toml:4: key 'contact.wall_friction': ", "must not be negative"},
         BadShearInput{"BadServo", kHead + "[consolidation]\nservo = \"pid\"\n", {},
-                      "bad.toml:4: key 'consolidation.servo': ", "must be \"proportional\" or \"paper\""},
+                      "bad.toml:4: key 'consolidation.servo': ", "must be \"stiffness\", \"proportional\" or \"paper\""},
+        BadShearInput{"BadDampingIntegration", kHead + "[contact]\ndamping_integration = \"semi\"\n", {},
+                      "bad.toml:4: key 'contact.damping_integration': ", "must be \"implicit\" or \"explicit\""},
+        BadShearInput{"ResponsePeriodsWithoutStiffnessServo",
+                      kHead + "[consolidation]\nservo = \"paper\"\nresponse_periods = 2\n", {},
+                      "bad.toml:5: key 'consolidation.response_periods': ", "applies to servo = \"stiffness\" only"},
         BadShearInput{"ToleranceOne", kHead + "[consolidation]\ntolerance = 1.0\n", {},
                       "bad.toml:4: key 'consolidation.tolerance': ", "must lie in (0, 1)"},
         BadShearInput{"RecordIntervalAtDisplacement",

@@ -31,6 +31,9 @@ struct ContactGeometry {
   double r_eff = 0.0;        // R*, m
   double m_eff = 0.0;        // m*, kg
   double inertia_eff = 0.0;  // I*, kg m^2
+  // Multiplies both damping coefficients: 1 for the explicit dashpot; below 1 where the integration
+  // treats the damping of a stiffly damped particle implicitly (Simulation::DampingIntegration).
+  double damping_scale = 1.0;
 };
 
 struct ContactForces {
@@ -42,6 +45,10 @@ struct ContactForces {
   double dissipated_sliding = 0.0;  // J this step
   double dissipated_damping = 0.0;  // J this step (normal + tangential)
   double dissipated_rolling = 0.0;  // J this step
+  // N s/m, c_n + (1 + m R^2 / I) c_t = c_n + 3.5 c_t unscaled: what this contact adds to the damping
+  // rate of each of its particles (the rate of a solid sphere's contact-point velocity under c_t is
+  // c_t (1/m + R^2/I) = 3.5 c_t / m), summed per particle for the implicit damping integration.
+  double damping_load = 0.0;
   bool sliding = false;
 };
 
@@ -61,7 +68,7 @@ struct ContactForces {
   const double fn_el = ks * dn;                                        // K_n dn^(3/2)
   const double vn = dot(g.v_rel, n);
   const double sqrt_mks = std::sqrt(g.m_eff * ks);
-  const double cn = c.normal_damping_per_sqrt_mk * sqrt_mks;  // 2 beta_n sqrt(m* k_s)
+  const double cn = c.normal_damping_per_sqrt_mk * sqrt_mks * g.damping_scale;  // 2 beta_n sqrt(m* k_s)
   const double fn = std::max(fn_el - cn * vn, 0.0);
   const double fn_damp = fn - fn_el;  // the damping force actually applied
   out.elastic_normal = fn_el;
@@ -85,7 +92,8 @@ struct ContactForces {
   // the limited spring force: that is exactly the work the kick-drift-kick integrator does.
   // (1 / k_t: the division carried_spring_force makes too; the divider bounds a batch of contacts.)
   out.dissipated_sliding = sliding ? 0.5 * dot(carried + limited, spring - limited) * (1.0 / kt) : 0.0;
-  const double ct = c.tangential_damping_per_sqrt_mk * sqrt_mks;  // 2 beta_t sqrt(m* k_t)
+  const double ct = c.tangential_damping_per_sqrt_mk * sqrt_mks * g.damping_scale;  // 2 beta_t sqrt(m* k_t)
+  out.damping_load = (c.normal_damping_per_sqrt_mk + 3.5 * c.tangential_damping_per_sqrt_mk) * sqrt_mks;
   const Vec3 ft_damp = select(sliding, Vec3{}, -ct * vt);  // no damping on top of Coulomb
   const Vec3 ft = h.spring_force + ft_damp;
   out.dissipated_sliding += stiffness_loss;

@@ -43,8 +43,60 @@ Vec3 PaperServo::velocity(const Wall& wall, double /*time*/, double dt) {
   return speed_ * wall.n;
 }
 
+Vec3 StiffnessServo::velocity(const Wall& wall, double /*time*/, double dt) {
+  const double load = -dot(wall.force_from_particles, wall.n);
+  const double tau = response_time();
+  const double weight = std::min(1.0, dt / (0.1 * tau));
+  filtered_load_ = started_ ? filtered_load_ + weight * (load - filtered_load_) : load;
+  started_ = true;
+  const double touch = touch_fraction_ * target_force_;
+  if (!touched_ && filtered_load_ >= touch) {
+    touched_ = true;
+    touch_travel_ = window_travel_ = travel_;
+    touch_load_ = window_load_ = filtered_load_;
+    window_time_ = 0.0;
+  }
+  double speed = max_speed_;  // > 0: advance; at the cap until the bed carries load
+  if (touched_) {
+    // While loading, the stiffness is measured as it goes: the larger of the secant since the touch
+    // and the tangent over the last half response time. The top grains give way first (a low secant:
+    // the platen may hurry); the bed's tangent near the target is steeper than any secant (it slows
+    // down in time). Frozen once the target is reached.
+    window_time_ += dt;
+    if (!frozen_ && window_time_ >= 0.5 * response_periods_ * std::sqrt(mass_ / estimate_)) {
+      const double pushed = travel_ - touch_travel_, gained = filtered_load_ - touch_load_;
+      const double stepped = travel_ - window_travel_, rose = filtered_load_ - window_load_;
+      double k = 0.0;
+      if (pushed > 0.0 && gained > 0.0) k = gained / pushed;
+      if (stepped > 0.0 && rose > 0.0) k = std::max(k, rose / stepped);
+      if (k > 0.0) {
+        stiffness_ = k;
+        measured_ = true;
+      }
+      window_time_ = 0.0;
+      window_travel_ = travel_;
+      window_load_ = filtered_load_;
+    }
+    if (filtered_load_ >= target_force_) frozen_ = true;
+    const double error = target_force_ - filtered_load_;
+    // The integral only once the target has been reached: while loading it would wind up over the
+    // whole approach and overshoot.
+    const double integral = frozen_ ? integral_ / (4.0 * tau) : 0.0;
+    speed = (error + integral) / (stiffness_ * tau);
+    if (speed > max_speed_) {
+      speed = max_speed_;
+    } else if (speed < -max_speed_) {
+      speed = -max_speed_;
+    } else if (frozen_) {
+      integral_ += error * dt;
+    }
+  }
+  travel_ += speed * dt;
+  return speed * wall.n;
+}
+
 namespace {
-enum ControllerTag : std::uint8_t { kForceServo = 1, kPaperServo = 2, kPaperServoUpdates = 3 };
+enum ControllerTag : std::uint8_t { kForceServo = 1, kPaperServo = 2, kPaperServoUpdates = 3, kStiffnessServo = 4 };
 }
 
 void WallController::save(BinaryWriter&) const {
@@ -64,8 +116,26 @@ void PaperServo::save(BinaryWriter& out) const {
   out.put<std::int32_t>(steps_in_update_);
 }
 
+void StiffnessServo::save(BinaryWriter& out) const {
+  out.put<std::uint8_t>(kStiffnessServo);
+  for (double x : {target_force_, max_speed_, mass_, estimate_, stiffness_, response_periods_, touch_fraction_, filtered_load_,
+                   integral_, touch_travel_, touch_load_, travel_, window_travel_, window_load_, window_time_})
+    out.put(x);
+  for (bool b : {started_, touched_, measured_, frozen_}) out.put<std::uint8_t>(b ? 1 : 0);
+}
+
 std::shared_ptr<WallController> load_controller(BinaryReader& in) {
   const auto tag = in.get<std::uint8_t>();
+  if (tag == kStiffnessServo) {
+    auto c = std::make_shared<StiffnessServo>(0.0, 0.0, 0.0, 0.0);
+    for (double* x : {&c->target_force_, &c->max_speed_, &c->mass_, &c->estimate_, &c->stiffness_, &c->response_periods_,
+                      &c->touch_fraction_, &c->filtered_load_, &c->integral_, &c->touch_travel_, &c->touch_load_,
+                      &c->travel_, &c->window_travel_, &c->window_load_, &c->window_time_})
+      in.get(*x);
+    for (bool* b : {&c->started_, &c->touched_, &c->measured_, &c->frozen_}) *b = in.get<std::uint8_t>() != 0;
+    if (!(c->mass_ > 0.0 && c->estimate_ > 0.0 && c->stiffness_ > 0.0 && c->response_periods_ > 0.0)) in.fail("inconsistent stiffness servo state");
+    return c;
+  }
   if (tag == kForceServo) {
     auto c = std::make_shared<ForceServo>(0.0, 0.0, 0.0);
     for (double* x : {&c->target_force_, &c->gain_, &c->max_speed_, &c->filter_weight_, &c->integral_time_,

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 
 #include <memory>
 #include <string>
@@ -87,6 +88,42 @@ class PaperServo final : public WallController {
   int steps_in_update_ = 0;   // steps measured since the last update
   double stress_sum_ = 0.0;   // Pa, over those steps
   double speed_ = 0.0;        // m/s along n, from the last update
+  friend std::shared_ptr<WallController> load_controller(BinaryReader& in);
+};
+
+// A force servo that measures the stiffness of what it pushes on and sets its gain from it, for beds as
+// stiff as real glass. Until the (smoothed) load reaches touch_fraction of the target it advances at
+// max_speed; from there it records the load against its travel, and the secant K = dF / dz since the
+// touch replaces the initial estimate once the load has grown by another touch_fraction of the target;
+// K is frozen when the load first reaches the target (the bed's stiffness at the stress that is then
+// held; during shearing the platen's travel no longer measures it). The response time follows from K and
+// the mass it moves, tau = response_periods sqrt(mass / K): the bed's own period (a wave's transit
+// through the sample and back is of that order), so the loop neither outruns the grains nor lags them by
+// more than a few periods. Proportional-integral (integral time 4 tau, frozen while the speed is capped),
+// with the load smoothed over tau / 10; the speed capped at max_speed.
+class StiffnessServo final : public WallController {
+ public:
+  StiffnessServo(double target_force, double max_speed, double mass, double expected_stiffness,
+                 double response_periods = 4.0, double touch_fraction = 0.1)
+      : target_force_(target_force),
+        max_speed_(max_speed),
+        mass_(mass),
+        estimate_(expected_stiffness),
+        stiffness_(expected_stiffness),
+        response_periods_(response_periods),
+        touch_fraction_(touch_fraction) {}
+  Vec3 velocity(const Wall& wall, double time, double dt) override;
+  void save(BinaryWriter& out) const override;
+  double stiffness() const { return stiffness_; }  // N/m, in use
+  bool measured() const { return measured_; }      // from the bed's own secant
+  double response_time() const { return response_periods_ * std::sqrt(mass_ / stiffness_); }  // s
+
+ private:
+  double target_force_, max_speed_, mass_, estimate_, stiffness_, response_periods_, touch_fraction_;
+  double filtered_load_ = 0.0, integral_ = 0.0;  // N; N s of the force error
+  double touch_travel_ = 0.0, touch_load_ = 0.0, travel_ = 0.0;  // m along n since the start; N
+  double window_travel_ = 0.0, window_load_ = 0.0, window_time_ = 0.0;  // m, N, s: the tangent's window
+  bool started_ = false, touched_ = false, measured_ = false, frozen_ = false;
   friend std::shared_ptr<WallController> load_controller(BinaryReader& in);
 };
 

@@ -154,6 +154,7 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
   set_contacts(sim, s, deposition_friction(s));
   sim.gravity = {0, 0, -9.81};
   sim.time_step_fraction = s.deposition_time_step_fraction;
+  sim.damping_integration = s.damping_integration;
   add_split_box(sim, s, pl.box_wall_height, t);
   const double margin = pl.d_max + 1e-3;
   sim.domain.lo = {-t - margin, s.periodic_width ? 0.0 : -t - margin, -t - margin};
@@ -657,16 +658,24 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
                      0.5 * s.width + (s.periodic_width ? t : 0.0), 0.5 * s.length, t);
   platen.motion = WallMotion::Controlled;
   const double sample_height = std::max(top, s.lower_height);
-  const double platen_cap = s.platen_max_speed > 0.0 ? s.platen_max_speed : out.velocity;
-  if (s.servo == ServoKind::Paper) {
+  const double platen_cap = s.platen_max_speed > 0.0                ? s.platen_max_speed
+                            : s.servo == ServoKind::Stiffness ? 20.0 * out.velocity
+                                                              : out.velocity;
+  // Bed stiffness estimate for Hertzian packings, K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at 200 kPa:
+  // about 200 MPa x A / H).
+  const double bulk = 0.2 * std::cbrt(s.grain.youngs_modulus * s.grain.youngs_modulus * normal_stress);
+  const double stiffness = bulk * area / sample_height;
+  if (s.servo == ServoKind::Stiffness) {
+    double mass = 0.0;
+    for (double m : sim.particles.mass) mass += m;
+    platen.controller = std::make_shared<StiffnessServo>(target_force, platen_cap, mass, stiffness,
+                                                         s.servo_response_periods);
+  } else if (s.servo == ServoKind::Paper) {
     platen.controller =
         std::make_shared<PaperServo>(normal_stress, area, pl.d_min, platen_cap, s.servo_update_steps);
   } else {
-    // Bed stiffness estimate for Hertzian packings, K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at
-    // 200 kPa: about 200 MPa); the gain gives a response time of servo_response_steps steps; the
-    // speed cap defaults to the shear velocity (dilation is slower than that).
-    const double bulk = 0.2 * std::cbrt(s.grain.youngs_modulus * s.grain.youngs_modulus * normal_stress);
-    const double stiffness = bulk * area / sample_height;
+    // The gain gives a response time of servo_response_steps steps; the speed cap defaults to the shear
+    // velocity (dilation is slower than that).
     const double response = s.servo_response_steps * pl.time_step;  // s
     const double gain = 1.0 / (stiffness * response);
     platen.controller =
@@ -674,6 +683,7 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
   }
   sim.walls.push_back(platen);
   sim.time_step_fraction = s.time_step_fraction;  // the automatic step follows at initialise()
+  sim.damping_integration = s.damping_integration;
   sim.initialise();
   TestState st;
   st.out = std::move(out);

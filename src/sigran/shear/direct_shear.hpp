@@ -21,6 +21,7 @@ namespace sigran {
 enum class ServoKind {
   Proportional,  // filtered, velocity-limited proportional-integral servo (the default; ForceServo)
   Paper,         // the seed's eq. 7, its speed capped at the shear velocity (PaperServo)
+  Stiffness,     // gain from the bed's measured stiffness (StiffnessServo): holds real glass stiffness
 };
 
 struct DirectShearSpec {
@@ -36,6 +37,8 @@ struct DirectShearSpec {
   double sliding_friction = 0.2, wall_friction = 0.3;
   double rolling_friction = 5e-6;  // m
   double damping_ratio = 1.0;
+  // How the contact damping is integrated (Simulation::DampingIntegration, docs/physics.md).
+  Simulation::DampingIntegration damping_integration = Simulation::DampingIntegration::Explicit;
 
   // Sample.
   SizeDistribution sizes = SizeDistribution::seed_glass_beads();
@@ -54,11 +57,13 @@ struct DirectShearSpec {
   double servo_response_steps = 1600;  // proportional servo: response time in time steps
   double servo_filter_steps = 400;     // proportional servo: smoothing of the measured load, steps
   int servo_update_steps = 1;          // paper servo: time steps per eq. 7 update (1: every step, literal)
+  double servo_response_periods = 4.0;  // stiffness servo: response time in periods sqrt(sample mass / K)
   // Smoke tests only (with max_shear_steps): shearing starts after this many consolidation steps even if
   // the stress has not held (0: no limit; the report says whether it held).
   std::uint64_t max_consolidation_steps = 0;
   double stress_tolerance = 0.01;     // consolidation holds when the mean stress is within this
-  // Speed cap of the platen servo (m/s; 0: the shear velocity of the test). The unloaded eq. 7 servo
+  // Speed cap of the platen servo (m/s; 0: the shear velocity of the test, 20 times it for the stiffness
+  // servo, whose cap is its approach speed until the bed carries load). The unloaded eq. 7 servo
   // moves 1e-3 d_min per step (40 m/s at real glass stiffness); a cap near the shear velocity makes the
   // approach across the bed's roughness (about a largest diameter) take millions of steps there.
   double platen_max_speed = 0.0;

@@ -23,7 +23,7 @@ constexpr std::string_view kBoxKeys[] = {"length", "width", "lower_height", "per
                                          "wall_thickness"};
 constexpr std::string_view kMaterialKeys[] = {"youngs_modulus", "shear_modulus", "poisson_ratio", "density"};
 constexpr std::string_view kContactKeys[] = {"sliding_friction", "wall_friction", "rolling_friction",
-                                             "damping_ratio"};
+                                             "damping_ratio", "damping_integration"};
 constexpr std::string_view kSampleKeys[] = {"sizes",
                                             "size_scale",
                                             "count",
@@ -35,8 +35,9 @@ constexpr std::string_view kSampleKeys[] = {"sizes",
                                             "rest_kinetic_ratio",
                                             "max_layer_time"};
 constexpr std::string_view kSizesKeys[] = {"diameters", "passing", "basis"};
-constexpr std::string_view kConsolidationKeys[] = {"servo", "response_steps", "filter_steps", "tolerance",
-                                                   "max_speed", "update_steps", "max_steps"};
+constexpr std::string_view kConsolidationKeys[] = {"servo",     "response_steps", "filter_steps",
+                                                   "tolerance", "max_speed",      "update_steps",
+                                                   "max_steps", "response_periods"};
 constexpr std::string_view kShearKeys[] = {"displacement",       "inertial_number",
                                            "velocity",           "record_interval",
                                            "time_step_fraction", "deposition_time_step_fraction",
@@ -143,6 +144,14 @@ void read_contact(const TableReader& t, DirectShearSpec& s) {
   non_negative(t, "wall_friction", s.wall_friction, "must not be negative (grain-wall mu_s)");
   non_negative(t, "rolling_friction", s.rolling_friction, "must not be negative (m, a lever arm)");
   non_negative(t, "damping_ratio", s.damping_ratio, "must not be negative (beta)");
+  const bool implicit = s.damping_integration == Simulation::DampingIntegration::Implicit;
+  const auto scheme = t.get<std::string>("damping_integration", implicit ? "implicit" : "explicit");
+  if (scheme == "implicit")
+    s.damping_integration = Simulation::DampingIntegration::Implicit;
+  else if (scheme == "explicit")
+    s.damping_integration = Simulation::DampingIntegration::Explicit;
+  else
+    t.fail("damping_integration", "must be \"implicit\" or \"explicit\", got \"" + scheme + "\"");
 }
 
 void read_sizes(const TableReader& t, DirectShearSpec& s) {
@@ -204,13 +213,20 @@ void read_sample(const TableReader& t, DirectShearSpec& s) {
 }
 
 void read_consolidation(const TableReader& t, DirectShearSpec& s) {
-  const auto servo = t.get<std::string>("servo", s.servo == ServoKind::Paper ? "paper" : "proportional");
+  const auto servo = t.get<std::string>("servo", s.servo == ServoKind::Paper       ? "paper"
+                                                  : s.servo == ServoKind::Stiffness ? "stiffness"
+                                                                                    : "proportional");
   if (servo == "proportional")
     s.servo = ServoKind::Proportional;
   else if (servo == "paper")
     s.servo = ServoKind::Paper;
+  else if (servo == "stiffness")
+    s.servo = ServoKind::Stiffness;
   else
-    t.fail("servo", "must be \"proportional\" or \"paper\" (the seed's eq. 7), got \"" + servo + "\"");
+    t.fail("servo", "must be \"stiffness\", \"proportional\" or \"paper\" (the seed's eq. 7), got \"" + servo + "\"");
+  positive(t, "response_periods", s.servo_response_periods, "periods sqrt(sample mass / bed stiffness)");
+  t.require("response_periods", !t.has("response_periods") || s.servo == ServoKind::Stiffness,
+            "applies to servo = \"stiffness\" only");
   positive(t, "response_steps", s.servo_response_steps, "time steps");
   s.servo_filter_steps = t.get<double>("filter_steps", s.servo_filter_steps);
   t.require("filter_steps", s.servo_filter_steps >= 1.0, "must be at least 1 (time steps; 1 = no smoothing)");

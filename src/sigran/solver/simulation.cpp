@@ -114,6 +114,8 @@ void Simulation::initialise() {
   // threads, so a later omp_set_num_threads() cannot leave a buffer stale or index past the end.
   if (!initialised_) team_ = max_threads();
   allocate_buffers();
+  damping_load_.resize(n, 0.0);
+  damping_load_previous_.resize(n, 0.0);
   find_particle_material();
   for (auto& w : walls) {
     if (w.motion == WallMotion::Controlled && !w.controller)
@@ -227,8 +229,9 @@ void Simulation::merge_spill(std::int64_t lo, std::int64_t hi) {
       p.torque[i] += spill.torque[k];
       p.dissipated_sliding[i] += spill.sliding[k];
       p.dissipated_rolling[i] += spill.rolling[k];
+      damping_load_[i] += spill.damping_load[k];
       spill.force[k] = spill.torque[k] = Vec3{};
-      spill.sliding[k] = spill.rolling[k] = 0.0;
+      spill.sliding[k] = spill.rolling[k] = spill.damping_load[k] = 0.0;
     }
   }
 }
@@ -246,10 +249,12 @@ void Simulation::kick_and_drift() {
   const Vec3 g = gravity;
   const Vec3* __restrict__ at_build = position_at_build_.data();
   for (auto& b : buffers_) b.gravity_power = 0.0;  // a region given fewer threads leaves some unwritten
-  double moved2 = 0.0;
+  double* __restrict__ load = damping_load_.data();
+  double* __restrict__ load_previous = damping_load_previous_.data();
+  double moved2 = 0.0, rate_max = 0.0;
   const bool pending = kick_pending_, merge = merge_pending_;
   kick_pending_ = merge_pending_ = false;
-#pragma omp parallel num_threads(team_) reduction(max : moved2)
+#pragma omp parallel num_threads(team_) reduction(max : moved2, rate_max)
   {
     double power = 0.0;
     const auto [lo, hi] = thread_range(n);
@@ -267,6 +272,10 @@ void Simulation::kick_and_drift() {
       p.angular_velocity[i] += (half * p.inv_inertia[i]) * p.torque[i];
       p.force[i] = p.mass[i] * g;  // the next evaluation adds the contacts onto gravity
       p.torque[i] = {};
+      // The last evaluation's damping load, complete now (merged above), is what the next one reads.
+      rate_max = std::max(rate_max, load[i] * p.inv_mass[i]);
+      load_previous[i] = load[i];
+      load[i] = 0.0;
       p.position[i] += dt * p.velocity[i];
       power += p.mass[i] * dot(g, p.velocity[i]);
       // The list's rebuild test in the same pass: the largest displacement since the last build.
@@ -278,6 +287,7 @@ void Simulation::kick_and_drift() {
   for (const auto& b : buffers_) power += b.gravity_power;
   books_.gravity_work += power * dt;
   max_moved_since_build_ = std::sqrt(moved2);
+  damping_rate_max_ = dt * rate_max;
 }
 
 bool Simulation::lists_need_rebuild() const {
@@ -295,6 +305,7 @@ void Simulation::reset_forces() {
   for (std::int64_t i = 0; i < n; ++i) {
     p.force[i] = p.mass[i] * gravity;
     p.torque[i] = {};
+    damping_load_[i] = 0.0;
   }
 }
 
@@ -342,6 +353,8 @@ void Simulation::pair_forces(ThreadBuffers& buf, const ContactSegment& previous,
   const double* __restrict__ radius = p.radius.data();
   const double* __restrict__ inv_mass = p.inv_mass.data();
   const double* __restrict__ inv_inertia = p.inv_inertia.data();
+  const double* __restrict__ load_previous = damping_load_previous_.data();
+  const double implicit_dt = implicit_damping_factor() * dt;
   Vec3* __restrict__ rotation = particles.rotation.data();
   double* __restrict__ rolling_of = particles.dissipated_rolling.data();
   const std::int32_t* __restrict__ material = p.material.data();
@@ -388,6 +401,7 @@ void Simulation::pair_forces(ThreadBuffers& buf, const ContactSegment& previous,
     b.wx[c] = dw.x, b.wy[c] = dw.y, b.wz[c] = dw.z;
     b.inv_mass[c] = inv_mass[i] + inv_mass[j];
     b.inv_inertia[c] = inv_inertia[i] + inv_inertia[j];
+    b.xd[c] = implicit_dt * std::max(load_previous[i] * inv_mass[i], load_previous[j] * inv_mass[j]);
     if constexpr (!OneMaterial) b.set_constants(c, pairs.constants(material[i], material[j]));
   };
   auto gather_history = [&](int c) {
@@ -496,10 +510,13 @@ void Simulation::evaluate_batch(Batch& b, const PairConstants& one_material) con
     g.v_rel = Vec3{b.vx[c], b.vy[c], b.vz[c]} - cross(Vec3{b.sx[c], b.sy[c], b.sz[c]}, g.normal);
     g.w_rel = {b.wx[c], b.wy[c], b.wz[c]};
     g.r_eff = Wall ? b.ri[c] : b.ri[c] * b.rj[c] / rsum;
-    // m* = 1 / A and I* = 1 / B from one division (the divider bounds this loop): q = 1 / (A B).
-    const double q = 1.0 / (b.inv_mass[c] * b.inv_inertia[c]);
-    g.m_eff = b.inv_inertia[c] * q;
-    g.inertia_eff = b.inv_mass[c] * q;
+    // m* = 1 / A, I* = 1 / B and the implicit damping's scale 1 / D from one division (the divider
+    // bounds this loop): q = 1 / (A B D). Explicit, D = 1 and the scale is exactly 1.
+    const double d_implicit = 1.0 + b.xd[c];
+    const double q = 1.0 / (b.inv_mass[c] * b.inv_inertia[c] * d_implicit);
+    g.m_eff = b.inv_inertia[c] * d_implicit * q;
+    g.inertia_eff = b.inv_mass[c] * d_implicit * q;
+    g.damping_scale = b.xd[c] == 0.0 ? 1.0 : b.inv_mass[c] * b.inv_inertia[c] * q;
     TangentialHistory h;
     h.spring_force = {b.hfx[c], b.hfy[c], b.hfz[c]};
     h.stiffness = b.hk[c];
@@ -525,6 +542,7 @@ void Simulation::evaluate_batch(Batch& b, const PairConstants& one_material) con
     b.e_sliding[c] = out.dissipated_sliding;
     b.e_rolling[c] = out.dissipated_rolling;
     b.e_damping[c] = out.dissipated_damping;
+    b.e_load[c] = out.damping_load;
   }
 }
 
@@ -541,6 +559,8 @@ void Simulation::add_batch(ThreadBuffers& buf) {
   Vec3* __restrict__ spill_torque = buf.torque.data();
   double* __restrict__ spill_sliding = buf.sliding.data();
   double* __restrict__ spill_rolling = buf.rolling.data();
+  double* __restrict__ load = damping_load_.data();
+  double* __restrict__ spill_load = buf.damping_load.data();
   const auto last = static_cast<std::int32_t>(buf.last);
   ContactSegment& next = buf.contacts_now;
   // Scalar sums kept in registers, written once: the buffers' scalars share cache lines with pointers.
@@ -575,6 +595,8 @@ void Simulation::add_batch(ThreadBuffers& buf) {
     (own ? sliding : spill_sliding)[js] += 0.5 * b.e_sliding[c];
     rolling[i] += 0.5 * b.e_rolling[c];
     (own ? rolling : spill_rolling)[js] += 0.5 * b.e_rolling[c];
+    load[i] += b.e_load[c];
+    (own ? load : spill_load)[js] += b.e_load[c];
     d_sliding += b.e_sliding[c];
     d_rolling += b.e_rolling[c];
     d_damping += b.e_damping[c];
@@ -589,6 +611,7 @@ template <bool OneMaterial, bool Prefetch>
 void Simulation::wall_forces(ThreadBuffers& buf) {
   const Particles& p = particles;
   const double dt = time_step;
+  const double implicit_dt = implicit_damping_factor() * dt;
   ContactBatch& b = *buf.batch;
   const int m0 = std::max(particle_material_, 0);
   for (std::size_t w = 0; w < walls.size(); ++w) {
@@ -619,6 +642,7 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
         particles.torque[i] += roll - ri * Vec3{b.nx[c], b.ny[c], b.nz[c]};
         particles.dissipated_sliding[i] += b.e_sliding[c];
         particles.dissipated_rolling[i] += b.e_rolling[c];
+        damping_load_[i] += b.e_load[c];
         buf.d_sliding += b.e_sliding[c];
         buf.d_rolling += b.e_rolling[c];
         buf.d_damping += b.e_damping[c];
@@ -687,6 +711,7 @@ void Simulation::wall_forces(ThreadBuffers& buf) {
       b.wx[c] = p.angular_velocity[i].x, b.wy[c] = p.angular_velocity[i].y, b.wz[c] = p.angular_velocity[i].z;
       b.inv_mass[c] = p.inv_mass[i];
       b.inv_inertia[c] = p.inv_inertia[i];
+      b.xd[c] = implicit_dt * damping_load_previous_[i] * p.inv_mass[i];
       b.hfx[c] = h.spring_force.x, b.hfy[c] = h.spring_force.y, b.hfz[c] = h.spring_force.z;
       b.hk[c] = h.stiffness;
       b.hdx[c] = h.damping_force.x, b.hdy[c] = h.damping_force.y, b.hdz[c] = h.damping_force.z;
@@ -713,12 +738,14 @@ void Simulation::wall_contact_inside(ThreadBuffers& buf, const Wall& wall, std::
   g.r_eff = ri;
   g.m_eff = 1.0 / p.inv_mass[i];
   g.inertia_eff = 1.0 / p.inv_inertia[i];
+  g.damping_scale = 1.0 / (1.0 + implicit_damping_factor() * time_step * damping_load_previous_[i] * p.inv_mass[i]);
   const ContactForces c =
       contact_force(pairs.constants(p.material[i], wall.material), g, lists_.walls[w].history[k], time_step);
   particles.force[i] += c.force;
   particles.torque[i] += c.rolling_torque - ri * c.n_cross_ft;
   particles.dissipated_sliding[i] += c.dissipated_sliding;
   particles.dissipated_rolling[i] += c.dissipated_rolling;
+  damping_load_[i] += c.damping_load;
   buf.d_sliding += c.dissipated_sliding;
   buf.d_rolling += c.dissipated_rolling;
   buf.d_damping += c.dissipated_damping;
@@ -799,6 +826,7 @@ void Simulation::compute_forces(bool integrate_rotation, bool defer_merge) {
         buf.torque.resize(spill);
         buf.sliding.resize(spill);
         buf.rolling.resize(spill);
+        buf.damping_load.resize(spill);
       }
       std::fill(buf.wall_force.begin(), buf.wall_force.end(), Vec3{});
       std::fill(buf.wall_torque.begin(), buf.wall_torque.end(), Vec3{});
@@ -975,6 +1003,9 @@ void Simulation::save(BinaryWriter& out) const {
   out.put<std::uint8_t>(initialised_ ? 1 : 0);
   out.put<std::uint8_t>(automatic_time_step_ ? 1 : 0);
   out.put<std::int32_t>(team_);
+  out.put<std::uint8_t>(damping_integration == DampingIntegration::Implicit ? 1 : 0);
+  out.put(damping_load_);
+  out.put(damping_rate_max_);
   out.put(kSimulationTag);
 }
 
@@ -1029,6 +1060,17 @@ void Simulation::load(BinaryReader& in) {
   automatic_time_step_ = in.get<std::uint8_t>() != 0;
   team_ = in.get<std::int32_t>();
   if (team_ < 1 || team_ > 4096) in.fail("bad thread count");
+  damping_load_.assign(initialised_ ? n : 0, 0.0);
+  damping_rate_max_ = 0.0;
+  if (layout >= 3) {
+    const auto implicit = in.get<std::uint8_t>();
+    if (implicit > 1) in.fail("bad damping integration");
+    damping_integration = implicit ? DampingIntegration::Implicit : DampingIntegration::Explicit;
+    in.get(damping_load_);
+    in.get(damping_rate_max_);
+    if (damping_load_.size() != (initialised_ ? n : damping_load_.size())) in.fail("damping loads do not match the particles");
+  }
+  damping_load_previous_.assign(damping_load_.size(), 0.0);
   find_particle_material();
   if (in.get<std::uint64_t>() != tag) in.fail("state does not end where it should");
   if (lists_.pairs.offsets.size() != (initialised_ ? n + 1 : lists_.pairs.offsets.size()) ||
@@ -1141,6 +1183,10 @@ std::vector<std::int32_t> Simulation::sort_spatially(SpatialOrder order) {
     permute(*v, old_of_new);
   permute(p.material, old_of_new);
   permute(position_at_build_, old_of_new);
+  if (damping_load_.size() == old_of_new.size()) {
+    permute(damping_load_, old_of_new);
+    permute(damping_load_previous_, old_of_new);
+  }
   lists_.renumber(new_of_old);
   inner_valid_ = false;
   scan_rows_valid_ = false;
@@ -1196,6 +1242,7 @@ void Simulation::allocate_buffers() {
     b.torque.clear();
     b.sliding.clear();
     b.rolling.clear();
+    b.damping_load.clear();
     b.wall_force.assign(walls.size(), {});
     b.wall_torque.assign(walls.size(), {});
   }

@@ -57,6 +57,17 @@ class Simulation {
   // lists). It changes no result (the same bytes either way).
   enum class Prefetch { Automatic, On, Off };
   Prefetch prefetch_partners = Prefetch::Automatic;
+  // The viscous contact damping (docs/physics.md, "Damping and the time step"). Explicit: the dashpot
+  // force from the relative velocity at the evaluation, as LIGGGHTS and the seed paper have it; it is
+  // stable only while every particle's damping rate x_i = dt sum_j (c_n + 3.5 c_t) / m_i stays below
+  // about 1 (with beta = 1 in a dense sheared packing, past 0.05-0.1 of the Rayleigh step). Implicit:
+  // each contact's damping coefficients scaled by 1 / (1 + 2 max(x_i, x_j)) (x from the last
+  // evaluation), the backward-Euler relaxation of the more damped particle against its partners with the
+  // rate counted twice for partners that move the other way: the damping of any mode then takes at most
+  // its whole relative velocity in one step, at any time step, and the elastic bound alone sets the step.
+  // The forces applied are booked as they are, so the energy books close alike in both.
+  enum class DampingIntegration { Explicit, Implicit };
+  DampingIntegration damping_integration = DampingIntegration::Explicit;
 
   // Checks the set-up, fixes the time step, builds the lists and computes the forces at t = 0.
   // Throws std::invalid_argument with a readable reason. May be called again after appending particles
@@ -83,6 +94,9 @@ class Simulation {
   double time() const { return time_; }
   std::uint64_t step_count() const { return step_count_; }
   double rayleigh_limit() const { return rayleigh_dt_; }  // smallest Rayleigh step of the particles
+  // The largest damping rate x_i = dt sum_j (c_n + 3.5 c_t) / m_i at the last force evaluation that a
+  // kick has passed over (explicit damping is unstable from about 1; see DampingIntegration).
+  double damping_rate_max() const { return damping_rate_max_; }
   const NeighborList& neighbors() const { return lists_; }
   std::uint64_t list_builds() const { return list_builds_; }  // neighbour-list builds so far
   std::uint64_t inner_list_filters() const { return inner_filters_; }  // inner lists filtered (this process)
@@ -160,6 +174,8 @@ class Simulation {
     alignas(64) double hfx[kCapacity], hfy[kCapacity], hfz[kCapacity], hk[kCapacity];
     alignas(64) double hdx[kCapacity], hdy[kCapacity], hdz[kCapacity];
     alignas(64) double hrx[kCapacity], hry[kCapacity], hrz[kCapacity];
+    // 2 dt max(x_i, x_j) / dt of the implicit damping (0: explicit), and each contact's damping load out.
+    alignas(64) double xd[kCapacity], e_load[kCapacity];
     // Pair constants, filled only when the particles are of more than one material.
     alignas(64) double kn[kCapacity], kt[kCapacity], cn[kCapacity], ct[kCapacity], mu_s[kCapacity],
         mu_r[kCapacity];
@@ -209,7 +225,7 @@ class Simulation {
     // (the block's own particles are written directly); merged in block order after the force loop or
     // at the next kick (merge_spill).
     std::vector<Vec3> force, torque;
-    std::vector<double> sliding, rolling;
+    std::vector<double> sliding, rolling, damping_load;
     std::vector<Vec3> wall_force, wall_torque;
     double d_sliding = 0, d_rolling = 0, d_damping = 0, gravity_power = 0;
     std::size_t contacts = 0;
@@ -289,6 +305,11 @@ class Simulation {
   std::vector<Vec3> wall_force_previous_;
   EnergyBooks books_;
   EnergyState initial_energy_;
+  // Per particle, N s/m: sum over its contacts of c_n + 3.5 c_t, accumulated by the force evaluation
+  // (damping_load_) and read by the next one (damping_load_previous_; the kick moves one to the other).
+  std::vector<double> damping_load_, damping_load_previous_;
+  double damping_rate_max_ = 0.0;
+  double implicit_damping_factor() const { return damping_integration == DampingIntegration::Implicit ? 2.0 : 0.0; }
   double time_ = 0.0;
   double rayleigh_dt_ = 0.0;
   std::uint64_t step_count_ = 0;
