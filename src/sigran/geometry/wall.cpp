@@ -81,7 +81,7 @@ Vec3 StiffnessServo::velocity(const Wall& wall, double /*time*/, double dt) {
     const double error = target_force_ - filtered_load_;
     // The integral only once the target has been reached: while loading it would wind up over the
     // whole approach and overshoot.
-    const double integral = frozen_ ? integral_ / (4.0 * tau) : 0.0;
+    const double integral = frozen_ ? integral_ / (2.0 * tau) : 0.0;
     speed = (error + integral) / (stiffness_ * tau);
     if (speed > max_speed_) {
       speed = max_speed_;

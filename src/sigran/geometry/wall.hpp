@@ -99,7 +99,7 @@ class PaperServo final : public WallController {
 // held; during shearing the platen's travel no longer measures it). The response time follows from K and
 // the mass it moves, tau = response_periods sqrt(mass / K): the bed's own period (a wave's transit
 // through the sample and back is of that order), so the loop neither outruns the grains nor lags them by
-// more than a few periods. Proportional-integral (integral time 4 tau, frozen while the speed is capped),
+// more than a few periods. Proportional-integral (integral time 2 tau, frozen while the speed is capped),
 // with the load smoothed over tau / 10; the speed capped at max_speed.
 class StiffnessServo final : public WallController {
  public:

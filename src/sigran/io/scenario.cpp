@@ -30,7 +30,8 @@ namespace {
 constexpr std::string_view kRootKeys[] = {"simulation", "domain", "materials", "interactions",
                                           "particles",  "generate", "walls",   "output"};
 constexpr std::string_view kSimulationKeys[] = {"duration", "time_step", "time_step_fraction",
-                                                "gravity",  "skin",      "threads"};
+                                                "gravity",  "skin",      "threads",
+                                                "damping_integration"};
 constexpr std::string_view kDomainKeys[] = {"min", "max", "periodic"};
 constexpr std::string_view kMaterialKeys[] = {"name", "youngs_modulus", "poisson_ratio", "shear_modulus", "density"};
 constexpr std::string_view kInteractionKeys[] = {"materials",     "sliding_friction", "rolling_friction",
@@ -353,6 +354,11 @@ void read_simulation(const TableReader& top, Scenario& sc) {
             "must lie in (0, 1] (fraction of the Rayleigh time step)");
   if (t.has("time_step") && t.has("time_step_fraction") && sim.time_step > 0.0)
     t.fail("time_step_fraction", "give either time_step or time_step_fraction, not both");
+  const auto scheme = t.get<std::string>("damping_integration", "explicit");
+  if (scheme == "implicit")
+    sim.damping_integration = Simulation::DampingIntegration::Implicit;
+  else if (scheme != "explicit")
+    t.fail("damping_integration", "must be \"explicit\" or \"implicit\", got \"" + scheme + "\"");
   sim.gravity = t.get<Vec3>("gravity", {});
   sim.skin = t.get<double>("skin", 0.0);
   if (t.has("skin")) t.require("skin", sim.skin > 0.0, "must be positive (m)");

@@ -94,6 +94,18 @@ double bed_top(const Particles& p) {
   return top;
 }
 
+// Whether a grain lies more than two largest diameters above the 99.9th percentile of the grains' tops:
+// one still in flight (bouncing off the surface) when the bed as a whole meets the rest criterion.
+bool grain_above_bed(const Particles& p, double d_max) {
+  if (p.size() == 0) return false;
+  std::vector<double> tops(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) tops[i] = p.position[i].z + p.radius[i];
+  const auto k = static_cast<std::ptrdiff_t>(0.999 * static_cast<double>(tops.size() - 1));
+  std::nth_element(tops.begin(), tops.begin() + k, tops.end());
+  const double surface = tops[static_cast<std::size_t>(k)];
+  return *std::max_element(tops.begin(), tops.end()) > surface + 2.0 * d_max;
+}
+
 double solids_volume(const Particles& p) {
   double v = 0.0;
   for (double r : p.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
@@ -196,6 +208,19 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
   for (int layer = first_layer; layer < s.layers; ++layer) {
     const std::size_t want = (pl.count - placed) / static_cast<std::size_t>(s.layers - layer);
     PlacementRequest req;
+    // A few grains may still be in flight when the bed as a whole is at rest (the criterion is on the
+    // total kinetic energy: three 0.5 mm beads bouncing at 0.1-0.5 m/s are 1e-8 J against 1e-7 J at full
+    // scale). This layer's cloud starts above the highest grain, so wait until they have landed.
+    if (sim.particles.size() > 0 && grain_above_bed(sim.particles, pl.d_max)) {
+      const GuardLimits landing_guards = resolve_guard_limits(sim, GuardLimits{});
+      for (int wait = 0; wait < 100 && grain_above_bed(sim.particles, pl.d_max); ++wait) {
+        sim.run(static_cast<std::uint64_t>(std::ceil(0.005 / sim.time_step)));
+        enforce_guards(sim, landing_guards);
+        if (stop_requested())
+          throw Interrupted("interrupted before layer " + std::to_string(layer + 1) +
+                            " of the sample preparation (a resume starts it again from the checkpoint)");
+      }
+    }
     const double eps = 1e-6;
     const double floor = sim.particles.size() ? bed_top(sim.particles) + eps : eps;
     req.lo = {eps, 0.0, floor};
@@ -305,7 +330,8 @@ struct TestState {
 };
 
 // "SIGRANT2": the layout with the consolidation history (2026-12-15); "SIGRANTT" was the one before it.
-constexpr std::uint64_t kTestTag = 0x53494752414e5432ull;
+constexpr std::uint64_t kTestTag = 0x53494752414e5433ull;
+constexpr std::uint64_t kTestTagBeforeDampingRate = 0x53494752414e5432ull;
 constexpr std::uint64_t kTestTagBeforeConsolidationHistory = 0x53494752414e5454ull;
 
 void put_frame(BinaryWriter& w, const MicroFrame& f) {
@@ -366,7 +392,8 @@ std::string save_test(const Simulation& sim, const TestState& st) {
   w.put(st.frame_base.dissipated_sliding);
   w.put(st.frame_base.dissipated_rolling);
   const ShearReport& o = st.out;
-  for (double x : {o.normal_stress, o.velocity, o.inertial_number, o.mean_stress_error, o.max_stress_error, o.d50})
+  for (double x : {o.normal_stress, o.velocity, o.inertial_number, o.mean_stress_error, o.max_stress_error, o.d50,
+                   o.damping_rate_max})
     w.put(x);
   w.put(o.consolidation);
   w.put(o.consolidation_windows);
@@ -387,6 +414,9 @@ void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
   if (tag == kTestTagBeforeConsolidationHistory)
     in.fail("a test checkpoint of an older SiGran (before the consolidation history): run the test again from "
             "its prepared sample (remove this file and resume)");
+  if (tag == kTestTagBeforeDampingRate)
+    in.fail("a test checkpoint of an older SiGran (before 2026-12-22's damping integration): run the test again "
+            "from its prepared sample (remove this file and resume)");
   if (tag != kTestTag) in.fail("not a direct shear test checkpoint");
   sim.load(in);
   st.stage = in.get<std::int32_t>();
@@ -403,7 +433,7 @@ void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
   in.get(st.frame_base.dissipated_rolling);
   ShearReport& o = st.out;
   for (double* x : {&o.normal_stress, &o.velocity, &o.inertial_number, &o.mean_stress_error, &o.max_stress_error,
-                    &o.d50})
+                    &o.d50, &o.damping_rate_max})
     in.get(*x);
   in.get(o.consolidation);
   in.get(o.consolidation_windows);
@@ -573,6 +603,7 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
       while (st.next_frame <= d + 1e-15) st.next_frame += frame_step;
     }
     if (d >= st.next_record - 1e-15 || finishing) {
+      out.damping_rate_max = std::max(out.damping_rate_max, sim.damping_rate_max());
       ShearRow row;
       row.time = sim.time() - st.t_shear;
       row.shear_displacement = d;
@@ -659,7 +690,7 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
   platen.motion = WallMotion::Controlled;
   const double sample_height = std::max(top, s.lower_height);
   const double platen_cap = s.platen_max_speed > 0.0                ? s.platen_max_speed
-                            : s.servo == ServoKind::Stiffness ? 20.0 * out.velocity
+                            : s.servo == ServoKind::Stiffness ? 5.0 * out.velocity
                                                               : out.velocity;
   // Bed stiffness estimate for Hertzian packings, K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at 200 kPa:
   // about 200 MPa x A / H).

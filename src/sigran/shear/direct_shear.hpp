@@ -38,7 +38,7 @@ struct DirectShearSpec {
   double rolling_friction = 5e-6;  // m
   double damping_ratio = 1.0;
   // How the contact damping is integrated (Simulation::DampingIntegration, docs/physics.md).
-  Simulation::DampingIntegration damping_integration = Simulation::DampingIntegration::Explicit;
+  Simulation::DampingIntegration damping_integration = Simulation::DampingIntegration::Implicit;
 
   // Sample.
   SizeDistribution sizes = SizeDistribution::seed_glass_beads();
@@ -53,7 +53,7 @@ struct DirectShearSpec {
   double max_layer_time = 1.0;             // s of simulated time per layer before giving up
 
   // Consolidation and shearing.
-  ServoKind servo = ServoKind::Proportional;
+  ServoKind servo = ServoKind::Stiffness;
   double servo_response_steps = 1600;  // proportional servo: response time in time steps
   double servo_filter_steps = 400;     // proportional servo: smoothing of the measured load, steps
   int servo_update_steps = 1;          // paper servo: time steps per eq. 7 update (1: every step, literal)
@@ -62,7 +62,7 @@ struct DirectShearSpec {
   // the stress has not held (0: no limit; the report says whether it held).
   std::uint64_t max_consolidation_steps = 0;
   double stress_tolerance = 0.01;     // consolidation holds when the mean stress is within this
-  // Speed cap of the platen servo (m/s; 0: the shear velocity of the test, 20 times it for the stiffness
+  // Speed cap of the platen servo (m/s; 0: the shear velocity of the test, 5 times it for the stiffness
   // servo, whose cap is its approach speed until the bed carries load). The unloaded eq. 7 servo
   // moves 1e-3 d_min per step (40 m/s at real glass stiffness); a cap near the shear velocity makes the
   // approach across the bed's roughness (about a largest diameter) take millions of steps there.
@@ -76,11 +76,10 @@ struct DirectShearSpec {
   // Cap on the settling after the stiffness ramp, in steps: at real glass stiffness a bed takes tens of
   // thousands of steps to stop ringing (shared/notes), and the consolidation follows anyway.
   std::uint64_t max_settle_steps = 10000;
-  // Time step of consolidation and shearing, as a fraction of the Rayleigh step. With the paper's damping
-  // (beta = 1) the explicit tangential damping of a dense sheared packing is unstable at 0.2 and
-  // marginal at 0.1 (the damping books turn negative: measured on a 1000-grain slice at 100 kPa), so
-  // 0.05; deposition runs at 0.2 (gravity-level forces).
-  double time_step_fraction = 0.05;
+  // Time step of consolidation and shearing, as a fraction of the Rayleigh step: 0.2, which the implicit
+  // damping integration allows (with the explicit dashpot and the paper's beta = 1 a dense sheared packing
+  // is unstable from about 0.1: use 0.05 there; docs/physics.md).
+  double time_step_fraction = 0.2;
   double deposition_time_step_fraction = 0.2;
 
   // Micro-scale frames (issue 4): a copy of the particles and contacts every frame_interval of shear
@@ -182,6 +181,9 @@ struct ShearReport {
   double shear_wall_seconds = 0.0;  // wall-clock time of the shearing stage
   std::vector<MicroFrame> frames;   // every frame_interval from d = 0 (spec.micro), the last at the end
   double d50 = 0.0;                 // m, of the sample (by mass), for the micro-scale measures
+  // The largest damping rate x_i = dt sum_j (c_n + 3.5 c_t) / m_i seen at the records (explicit
+  // damping is unstable from about 1: Simulation::DampingIntegration).
+  double damping_rate_max = 0.0;
 };
 
 // Checkpoints of a test in progress: written atomically to `file` every interval_seconds of wall-clock

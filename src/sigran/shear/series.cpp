@@ -120,6 +120,7 @@ std::string test_json(const ShearReport& r, const ShearResult& a) {
      << r.consolidation.stress << ", \"deviation\": " << r.consolidation.deviation << ", \"platen_height_m\": "
      << r.consolidation.platen_height << ", \"time_s\": " << r.consolidation.time
      << "},\n  \"stress_error_mean\": " << r.mean_stress_error << ",\n  \"stress_error_max\": " << r.max_stress_error
+     << ",\n  \"damping_rate_max\": " << r.damping_rate_max
      << ",\n  \"lost_particles\": " << r.lost << ",\n  \"peak_stress_ratio\": " << a.peak_stress_ratio
      << ",\n  \"phi_max_deg\": " << a.phi_max_deg << ",\n  \"psi_max_deg\": " << a.psi_max_deg
      << ",\n  \"phi_cv_deg\": " << a.phi_cv_deg << ",\n  \"states\": {";
@@ -382,6 +383,10 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
     if (r.inertial_number > 1e-3 * (1 + 1e-9))
       log << "warning: " << label << " sheared at I = " << r.inertial_number
           << " > 1e-3: not quasi-static; results depend on the shear rate\n";
+    if (spec.damping_integration == Simulation::DampingIntegration::Explicit && r.damping_rate_max > 1.0)
+      log << "warning: " << label << ": explicit damping with a damping rate of " << r.damping_rate_max
+          << " (dt sum (c_n + 3.5 c_t) / m) at some bead: above 1 the dashpots may be unstable (a negative damping "
+             "book); use contact.damping_integration = \"implicit\" or a smaller shear.time_step_fraction\n";
     out.tests.push_back(std::move(r));
     out.results.push_back(a);
   }

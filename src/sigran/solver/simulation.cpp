@@ -937,7 +937,9 @@ namespace {
 // with a history per listed pair and no block bounds, is still read (converted).
 constexpr std::uint64_t kSimulationTagV1 = 0x53494752414e5331ull;
 constexpr std::uint64_t kSimulationTagV2 = 0x53494752414e5332ull;  // before the rolling torque history
-constexpr std::uint64_t kSimulationTag = 0x53494752414e5333ull;
+// Layout 3 (fd02d28): the damping loads without the previous ones, which a resume takes equal to them.
+constexpr std::uint64_t kSimulationTagV3 = 0x53494752414e5333ull;
+constexpr std::uint64_t kSimulationTag = 0x53494752414e5334ull;
 
 void put_wall(BinaryWriter& out, const Wall& w) {
   out.put(w.name);
@@ -1005,6 +1007,7 @@ void Simulation::save(BinaryWriter& out) const {
   out.put<std::int32_t>(team_);
   out.put<std::uint8_t>(damping_integration == DampingIntegration::Implicit ? 1 : 0);
   out.put(damping_load_);
+  out.put(damping_load_previous_);  // read by an evaluation before the next kick (initialise() again)
   out.put(damping_rate_max_);
   out.put(kSimulationTag);
 }
@@ -1012,10 +1015,10 @@ void Simulation::save(BinaryWriter& out) const {
 void Simulation::load(BinaryReader& in) {
   kick_pending_ = merge_pending_ = false;  // what was held before is replaced whole
   const auto tag = in.get<std::uint64_t>();
-  if (tag != kSimulationTag && tag != kSimulationTagV2 && tag != kSimulationTagV1)
+  if (tag != kSimulationTag && tag != kSimulationTagV3 && tag != kSimulationTagV2 && tag != kSimulationTagV1)
     in.fail("not a SiGran simulation state (or another version)");
   const bool v1 = tag == kSimulationTagV1;
-  const int layout = v1 ? 1 : tag == kSimulationTagV2 ? 2 : 3;
+  const int layout = v1 ? 1 : tag == kSimulationTagV2 ? 2 : tag == kSimulationTagV3 ? 3 : 4;
   pairs.load(in);
   Particles& p = particles;
   in.get(p.position);
@@ -1043,7 +1046,7 @@ void Simulation::load(BinaryReader& in) {
   in.get(domain);
   in.get(gravity);
   for (double* x : {&time_step, &time_step_fraction, &skin, &time_, &rayleigh_dt_}) in.get(*x);
-  lists_.load(in, layout);
+  lists_.load(in, std::min(layout, 3));
   in.get(position_at_build_);
   block_start_.clear();  // v1: balanced at the first force evaluation
   if (!v1) in.get(block_start_);
@@ -1061,16 +1064,22 @@ void Simulation::load(BinaryReader& in) {
   team_ = in.get<std::int32_t>();
   if (team_ < 1 || team_ > 4096) in.fail("bad thread count");
   damping_load_.assign(initialised_ ? n : 0, 0.0);
+  damping_load_previous_ = damping_load_;
   damping_rate_max_ = 0.0;
   if (layout >= 3) {
     const auto implicit = in.get<std::uint8_t>();
     if (implicit > 1) in.fail("bad damping integration");
     damping_integration = implicit ? DampingIntegration::Implicit : DampingIntegration::Explicit;
     in.get(damping_load_);
+    if (layout >= 4)
+      in.get(damping_load_previous_);
+    else
+      damping_load_previous_ = damping_load_;
     in.get(damping_rate_max_);
-    if (damping_load_.size() != (initialised_ ? n : damping_load_.size())) in.fail("damping loads do not match the particles");
+    if (damping_load_.size() != damping_load_previous_.size() ||
+        damping_load_.size() != (initialised_ ? n : damping_load_.size()))
+      in.fail("damping loads do not match the particles");
   }
-  damping_load_previous_.assign(damping_load_.size(), 0.0);
   find_particle_material();
   if (in.get<std::uint64_t>() != tag) in.fail("state does not end where it should");
   if (lists_.pairs.offsets.size() != (initialised_ ? n + 1 : lists_.pairs.offsets.size()) ||
