@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Table 3 of several direct shear series, grouped (e.g. by time step), as mean and standard deviation
 over each group's replicates, and each group's difference from the first in units of the replicate spread.
+Where a group's k-th series sheared the same sample as the first group's k-th (identical sample.json: the
+same seed and preparation), the paired differences are reported too: they are free of the sample scatter.
 
 Usage: scripts/timestep_study.py OUT_PREFIX LABEL=DIR[,DIR...] [LABEL=DIR[,DIR...] ...]
 Writes OUT_PREFIX.csv (every replicate's values and the group statistics) and OUT_PREFIX.md.
@@ -66,6 +68,26 @@ def main(argv):
     lines.append("")
     lines.append(f"Mean ± standard deviation over the replicates (different seeds); in brackets, the difference from "
                  f"'{base}' in units of the pooled standard deviation of the two groups.")
+    # Paired differences: the same prepared sample sheared in two ways.
+    def sample_of(d):
+        with open(f"{d}/sample.json") as f:
+            return f.read()
+    base_dirs, base_tables = groups[0][1], groups[0][2]
+    paired = []
+    for label, dirs, tables in groups[1:]:
+        pairs = [(bt, t) for bd, bt, d, t in zip(base_dirs, base_tables, dirs, tables) if sample_of(bd) == sample_of(d)]
+        if len(pairs) < 2:
+            continue
+        for s_kpa in stresses:
+            cells = []
+            for q, _ in QUANTITIES:
+                m, sd = mean_sd([t[s_kpa][q] - bt[s_kpa][q] for bt, t in pairs])
+                cells.append(f"{m:+.3f} ± {sd:.3f}" if q == "ratio" else f"{m:+.2f} ± {sd:.2f}")
+            paired.append(f"| {label} - {base} (n = {len(pairs)}) | {s_kpa:g} kPa | " + " | ".join(cells) + " |")
+    if paired:
+        lines += ["", "Paired differences (the same prepared sample in both groups), mean ± standard deviation:", "",
+                  "| pair | stress | " + " | ".join(name for _, name in QUANTITIES) + " |",
+                  "|---|---|" + "---|" * len(QUANTITIES)] + paired
     with open(prefix + ".md", "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -73,6 +73,13 @@ add_test(NAME cli.shear_bad_override_exits_2
                  ${SIGRAN_CLI_SCRIPT})
 # A smoke test stopped by shear.max_steps: a small sample is prepared, consolidated and sheared for 50
 # steps; the run ends cleanly (exit 0) with its curve and a result marked truncated.
+# The explicit dashpot at 0.2 of the Rayleigh step with the paper's beta = 1 in a sheared sample: unstable,
+# and the series says so (a negative damping book) rather than reporting its numbers silently.
+add_test(NAME cli.shear_unstable_explicit_damping_warns
+         COMMAND ${SIGRAN_CLI_CHECK}
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.displacement=5e-4;--set;micro.enabled=false;--set;contact.damping_integration=explicit;--set;test.normal_stresses=[400e3]"
+                 -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_unstable_explicit
+                 "-DSTDOUT_REGEX=warning: 400kPa: the damping book is negative" ${SIGRAN_CLI_SCRIPT})
 add_test(NAME cli.shear_smoke_max_steps
          COMMAND ${SIGRAN_CLI_CHECK}
                  "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.max_steps=50;--set;test.normal_stresses=[100e3]"

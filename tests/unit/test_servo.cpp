@@ -32,6 +32,17 @@ Wall platen_under(double stress) {
 // Eq. 7 as the paper writes it: advance 1e-3 d_min (S_r - S_t) / S_r per step, along n.
 double eq7_speed(double stress, double steps) { return 1e-3 * kDmin * (kTarget - stress) / kTarget / (steps * kDt); }
 
+// The controller as a checkpoint gives it back: written, read, the reader at its end.
+std::shared_ptr<WallController> round_trip(const WallController& c) {
+  BinaryWriter w;
+  c.save(w);
+  const std::string bytes = w.take();
+  BinaryReader in(bytes, "servo state");
+  std::shared_ptr<WallController> copy = load_controller(in);
+  EXPECT_TRUE(in.at_end());
+  return copy;
+}
+
 // A load that changes every step, so that an average and a last value differ.
 double load_at(int step) { return kTarget * (0.7 + 0.05 * (step % 7)); }
 
@@ -78,12 +89,7 @@ TEST(PaperServo, SpeedIsCappedBothWays) {
 TEST(PaperServo, CheckpointMidIntervalContinuesIdentically) {
   PaperServo servo(kTarget, kArea, kDmin, 2.0, 7);
   for (int k = 0; k < 10; ++k) servo.velocity(platen_under(load_at(k)), 0.0, kDt);  // 3 steps into an interval
-  BinaryWriter w;
-  servo.save(w);
-  const std::string bytes = w.take();
-  BinaryReader in(bytes, "servo state");
-  const std::shared_ptr<WallController> copy = load_controller(in);
-  EXPECT_TRUE(in.at_end());
+  const std::shared_ptr<WallController> copy = round_trip(servo);
   for (int k = 10; k < 40; ++k) {
     const Wall wall = platen_under(load_at(k));
     EXPECT_EQ(copy->velocity(wall, 0.0, kDt).z, servo.velocity(wall, 0.0, kDt).z) << "step " << k;
@@ -147,12 +153,7 @@ TEST(StiffnessServo, CheckpointContinuesIdentically) {
   StiffnessServo servo(600.0, 2.0, 0.09, 3e7);
   double travel = 0.0;
   for (int k = 0; k < 3000; ++k) travel -= servo.velocity(platen_loaded(bed.load(travel)), 0.0, 5e-8).z * 5e-8;
-  BinaryWriter w;
-  servo.save(w);
-  const std::string bytes = w.take();
-  BinaryReader in(bytes, "servo state");
-  const std::shared_ptr<WallController> copy = load_controller(in);
-  EXPECT_TRUE(in.at_end());
+  const std::shared_ptr<WallController> copy = round_trip(servo);
   for (int k = 0; k < 3000; ++k) {
     const Wall wall = platen_loaded(bed.load(travel));
     const double v = servo.velocity(wall, 0.0, 5e-8).z;

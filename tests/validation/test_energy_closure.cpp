@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "sigran/shear/direct_shear.hpp"
+#include "support/tiny_shear_box.hpp"
 
 using namespace sigran;
 
@@ -22,19 +23,7 @@ struct ClosureCase {
 };
 
 DirectShearSpec tiny_box(const ClosureCase& c) {
-  DirectShearSpec s;
-  s.length = 0.02;
-  s.width = 0.01;
-  s.periodic_width = true;
-  s.lower_height = 0.006;
-  s.sample_height = 0.012;
-  s.size_scale = 2.0;
-  s.grain.youngs_modulus = 5e8;
-  s.grain.shear_modulus = 0.0;
-  s.deposition_youngs_modulus = 5e6;
-  s.deposition_friction = 0.05;
-  s.shear_displacement = 1e-3;
-  s.record_interval = 5e-5;
+  DirectShearSpec s = test::tiny_shear_box(1e-3, 5e-5);
   s.micro = false;
   s.damping_ratio = c.damping_ratio;
   s.rolling_friction = c.rolling_friction;

@@ -10,28 +10,14 @@
 
 #include "sigran/io/checkpoint.hpp"
 #include "sigran/shear/direct_shear.hpp"
+#include "support/tiny_shear_box.hpp"
 
 using namespace sigran;
 namespace fs = std::filesystem;
 
 namespace {
 
-DirectShearSpec tiny_box() {
-  DirectShearSpec s;
-  s.length = 0.02;
-  s.width = 0.01;
-  s.periodic_width = true;
-  s.lower_height = 0.006;
-  s.sample_height = 0.012;
-  s.size_scale = 2.0;  // about 500 beads of 1-4 mm
-  s.grain.youngs_modulus = 5e8;
-  s.grain.shear_modulus = 0.0;
-  s.deposition_youngs_modulus = 5e6;
-  s.deposition_friction = 0.05;
-  s.shear_displacement = 0.6e-3;
-  s.record_interval = 2e-5;
-  return s;
-}
+DirectShearSpec tiny_box() { return test::tiny_shear_box(0.6e-3, 2e-5); }
 
 bool same_rows(const std::vector<ShearRow>& a, const std::vector<ShearRow>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(ShearRow)) == 0;

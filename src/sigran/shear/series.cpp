@@ -383,10 +383,13 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
     if (r.inertial_number > 1e-3 * (1 + 1e-9))
       log << "warning: " << label << " sheared at I = " << r.inertial_number
           << " > 1e-3: not quasi-static; results depend on the shear rate\n";
-    if (spec.damping_integration == Simulation::DampingIntegration::Explicit && r.damping_rate_max > 1.0)
-      log << "warning: " << label << ": explicit damping with a damping rate of " << r.damping_rate_max
-          << " (dt sum (c_n + 3.5 c_t) / m) at some bead: above 1 the dashpots may be unstable (a negative damping "
-             "book); use contact.damping_integration = \"implicit\" or a smaller shear.time_step_fraction\n";
+    // A negative damping book is the signature of unstable dashpots (docs/physics.md): they put energy in.
+    if (r.rows.back().energy.books.damping < 0.0)
+      log << "warning: " << label << ": the damping book is negative (" << r.rows.back().energy.books.damping
+          << " J): the dashpots put energy in, the integration is unstable at this time step (largest damping "
+             "rate dt sum (c_n + 3.5 c_t) / m = "
+          << r.damping_rate_max << "); use contact.damping_integration = \"implicit\" or a smaller "
+          << "shear.time_step_fraction\n";
     out.tests.push_back(std::move(r));
     out.results.push_back(a);
   }
