@@ -61,6 +61,20 @@ else()
   message(STATUS "No ${SIGRAN_PLOT_PYTHON}: the summary.json and plotting tests are not added")
 endif()
 
+# The shipped scenes' energy books: every dissipation non-negative and the closure within 1 % (servo_platen's
+# bed booked -0.024 J of damping with explicit dashpots; it runs implicitly now).
+if(EXISTS ${SIGRAN_PLOT_PYTHON})
+  foreach(example servo_platen two_sphere_impact)
+    add_test(NAME cli.example_books_close.${example}
+             COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_books.py $<TARGET_FILE:sigran_cli>
+                     ${PROJECT_SOURCE_DIR}/examples/${example}.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/books_${example})
+  endforeach()
+  add_test(NAME cli.example_books_close.deposition
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_books.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples/deposition.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/books_deposition
+                   --set simulation.duration=0.1)
+endif()
+
 # Direct shear series: the configuration is checked and sized without running (--dry-run); a bad
 # override is refused with the one-line error and exit status 2.
 add_test(NAME cli.shear_dry_run
