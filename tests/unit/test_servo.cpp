@@ -120,8 +120,9 @@ Wall platen_loaded(double force) {
 TEST(StiffnessServo, ApproachesAtItsCapThenSettlesOnTheTarget) {
   const double target = 600.0, cap = 2.0, mass = 0.09, dt = 5e-8;  // N, m/s, kg, s: the paper's box
   const ModelBed bed{1e-3, 3e7, 2e-5};  // 1 mm of free travel; 3e7 N/m at 20 um into the bed
-  // The initial estimate 10 times too stiff: the measured stiffness must take over.
-  StiffnessServo servo(target, cap, mass, 3e8);
+  // The initial estimate 2.2 times too stiff (4.5e7 N/m at the target): the measured stiffness, which may
+  // differ from it by up to a factor 3 either way, must take over.
+  StiffnessServo servo(target, cap, mass, 1e8);
   double travel = 0.0, speed = 0.0;
   int steps = 0, reached = -1, steps_at_cap = 0;
   double worst_after = 0.0;

@@ -55,6 +55,9 @@ Vec3 StiffnessServo::velocity(const Wall& wall, double /*time*/, double dt) {
     touch_travel_ = window_travel_ = travel_;
     touch_load_ = window_load_ = filtered_load_;
     window_time_ = 0.0;
+  } else if (touched_ && !frozen_ && filtered_load_ < 0.5 * touch) {
+    // Top grains struck and pushed aside, not the bed (the load fell back): approach again at the cap.
+    touched_ = false;
   }
   double speed = max_speed_;  // > 0: advance; at the cap until the bed carries load
   if (touched_) {
@@ -69,8 +72,12 @@ Vec3 StiffnessServo::velocity(const Wall& wall, double /*time*/, double dt) {
       double k = 0.0;
       if (pushed > 0.0 && gained > 0.0) k = gained / pushed;
       if (stepped > 0.0 && rose > 0.0) k = std::max(k, rose / stepped);
+      // Within a factor 3 of the estimate either way: a load that rises while the platen rams the bed
+      // includes the bed's inertia (a stress rho c v: at full scale 1 MPa at 2 m/s), which reads as a
+      // stiffness ten times the bed's and froze a sluggish loop (+3 % for 50 000 steps); a secant through
+      // the loose top reads ten times too soft and loaded the bed fast enough to overshoot by a third.
       if (k > 0.0) {
-        stiffness_ = k;
+        stiffness_ = std::clamp(k, estimate_ / 3.0, 3.0 * estimate_);
         measured_ = true;
       }
       window_time_ = 0.0;

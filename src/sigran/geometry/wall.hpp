@@ -93,10 +93,11 @@ class PaperServo final : public WallController {
 
 // A force servo that measures the stiffness of what it pushes on and sets its gain from it, for beds as
 // stiff as real glass. Until the (smoothed) load reaches touch_fraction of the target it advances at
-// max_speed; from there it records the load against its travel, and the secant K = dF / dz since the
-// touch replaces the initial estimate once the load has grown by another touch_fraction of the target;
-// K is frozen when the load first reaches the target (the bed's stiffness at the stress that is then
-// held; during shearing the platen's travel no longer measures it). The response time follows from K and
+// max_speed; from there it records the load against its travel, and every half response time K is the
+// larger of the secant since the touch and the tangent over that half, kept within a factor 3 of the
+// expected stiffness (a load that rises while the platen rams the bed includes its inertia); K is frozen
+// when the load first reaches the target (the bed's stiffness at the stress that is then held; during
+// shearing the platen's travel no longer measures it). The response time follows from K and
 // the mass it moves, tau = response_periods sqrt(mass / K): the bed's own period (a wave's transit
 // through the sample and back is of that order), so the loop neither outruns the grains nor lags them by
 // more than a few periods. Proportional-integral (integral time 2 tau, frozen while the speed is capped),
@@ -104,7 +105,7 @@ class PaperServo final : public WallController {
 class StiffnessServo final : public WallController {
  public:
   StiffnessServo(double target_force, double max_speed, double mass, double expected_stiffness,
-                 double response_periods = 4.0, double touch_fraction = 0.1)
+                 double response_periods = 3.0, double touch_fraction = 0.1)
       : target_force_(target_force),
         max_speed_(max_speed),
         mass_(mass),

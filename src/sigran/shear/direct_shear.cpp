@@ -329,7 +329,8 @@ struct TestState {
   double guard_speed = 0.0;
 };
 
-// "SIGRANT2": the layout with the consolidation history (2026-12-15); "SIGRANTT" was the one before it.
+// "SIGRANT3": with the largest damping rate (2026-12-22); "SIGRANT2", the layout with the consolidation
+// history (2026-12-15); "SIGRANTT" the one before it.
 constexpr std::uint64_t kTestTag = 0x53494752414e5433ull;
 constexpr std::uint64_t kTestTagBeforeDampingRate = 0x53494752414e5432ull;
 constexpr std::uint64_t kTestTagBeforeConsolidationHistory = 0x53494752414e5454ull;
