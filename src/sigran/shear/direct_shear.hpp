@@ -1,4 +1,4 @@
-// The direct shear test of ../shared/spec/direct-shear.md: a split box with lips (walls thicker than the
+// The direct shear test (README.md, "The direct shear test"; docs/direct-shear-numerics.md): a split box with lips (walls thicker than the
 // shear displacement, so that no particle can leave when the halves slide apart), sample preparation in
 // layers, consolidation under a servo-controlled platen, shearing of the lower half at constant velocity,
 // and the recorded series. SI units throughout (m, s, Pa, N, J).
