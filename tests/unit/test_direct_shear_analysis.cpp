@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "sigran/analysis/direct_shear_analysis.hpp"
+#include "sigran/shear/direct_shear.hpp"
 #include "support/synthetic_shear.hpp"
 
 using namespace sigran;
@@ -567,4 +568,60 @@ TEST(Table3Writers, JsonIsValidAndComplete) {
   EXPECT_FALSE(JsonChecker("{\"a\": 1,}").valid());
   EXPECT_FALSE(JsonChecker("{\"a\": nan}").valid());
   EXPECT_FALSE(JsonChecker("[1 2]").valid());
+}
+
+// The stop rule (constant_volume_check) on piecewise-linear curves whose least-squares slopes over a
+// window are known exactly: dz/dx 0.2 up to x_k, then a late slope just inside the tolerance; the stress
+// ratio rising to its peak at x_p, then flat. Over [x - w, x] the fitted dz/dx is the late slope once
+// x - w >= x_k (one record of the steep part inside the window lifts it by 2e-4, beyond the 1e-4 margin),
+// and the window is past the peak once x - w >= x_p: the rule must first hold at max(x_k, x_p) + w.
+namespace {
+std::vector<ShearRow> kinked_rows(double x_end, double x_kink, double x_peak, double late_slope) {
+  std::vector<ShearRow> rows;
+  const double dx = 2e-5;
+  for (int k = 0; k * dx <= x_end + 1e-12; ++k) {
+    ShearRow r;
+    r.shear_displacement = k * dx;
+    const double x = r.shear_displacement;
+    r.vertical_displacement = x <= x_kink ? 0.2 * x : 0.2 * x_kink + late_slope * (x - x_kink);
+    r.stress_ratio = x <= x_peak ? 0.3 + 0.3 * x / x_peak : 0.6 - 1e-9 * (x - x_peak);  // falls a hair after
+    rows.push_back(r);
+  }
+  return rows;
+}
+double first_constant_volume(double x_kink, double x_peak, double late_slope, const DirectShearSpec& s) {
+  std::vector<ShearRow> all = kinked_rows(10e-3, x_kink, x_peak, late_slope), rows;
+  for (const ShearRow& r : all) {
+    rows.push_back(r);
+    if (constant_volume_check(rows, s).reached) return r.shear_displacement;
+  }
+  return -1.0;
+}
+}  // namespace
+
+TEST(ConstantVolume, StopsOneWindowAfterTheVolumeAndThePeakSettle) {
+  DirectShearSpec s;  // window 1.5 mm, |dz/dx| <= 0.01, ratio change <= 0.02
+  EXPECT_NEAR(first_constant_volume(2e-3, 1e-3, 0.0099, s), 3.5e-3, 1e-9);  // the volume settles last
+  EXPECT_NEAR(first_constant_volume(1e-3, 3e-3, 0.005, s), 4.5e-3, 1e-9);   // the peak comes last
+  EXPECT_LT(first_constant_volume(2e-3, 1e-3, 0.0101, s), 0.0);             // still dilating: never
+  s.constant_volume_slope = 0.03;
+  EXPECT_NEAR(first_constant_volume(2e-3, 1e-3, 0.0299, s), 3.5e-3, 1e-9);
+  s.constant_volume_window = 0.0;  // no stop rule
+  EXPECT_LT(first_constant_volume(2e-3, 1e-3, 0.005, s), 0.0);
+}
+
+TEST(ConstantVolume, ReadsTheWindowsSlopes) {
+  DirectShearSpec s;
+  const ConstantVolumeCheck c = constant_volume_check(kinked_rows(6e-3, 2e-3, 1e-3, -0.004), s);
+  EXPECT_TRUE(c.reached);
+  EXPECT_TRUE(c.past_peak);
+  EXPECT_NEAR(c.window_start, 4.5e-3, 1e-12);
+  EXPECT_NEAR(c.window_end, 6e-3, 1e-12);
+  EXPECT_NEAR(c.volume_rate, -0.004, 1e-12);  // a contracting end counts by its magnitude
+  EXPECT_NEAR(c.ratio_change, -1.5e-12, 1e-15);
+  // A ratio still falling by more than the tolerance across the window: not constant.
+  std::vector<ShearRow> falling = kinked_rows(6e-3, 2e-3, 1e-3, 0.0);
+  for (ShearRow& r : falling) r.stress_ratio -= 20.0 * r.shear_displacement;  // -0.03 over 1.5 mm
+  EXPECT_FALSE(constant_volume_check(falling, s).reached);
+  EXPECT_NEAR(constant_volume_check(falling, s).ratio_change, -0.03, 1e-9);
 }

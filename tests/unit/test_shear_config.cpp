@@ -151,6 +151,19 @@ TEST(ShearConfig, AbsentKeysTakeTheSpecDefaults) {
   EXPECT_EQ(s.record_interval, d.record_interval);
   EXPECT_EQ(s.time_step_fraction, d.time_step_fraction);
   EXPECT_EQ(s.deposition_time_step_fraction, d.deposition_time_step_fraction);
+  EXPECT_EQ(s.constant_volume_window, d.constant_volume_window);  // 1.5 mm, less than the default 8 mm
+  EXPECT_EQ(s.constant_volume_slope, d.constant_volume_slope);
+  EXPECT_EQ(s.constant_volume_ratio_change, d.constant_volume_ratio_change);
+}
+
+// The default stop window on a test shorter than it: no stop rule (not an error about an absent key).
+TEST(ShearConfig, DefaultStopWindowOffOnAShortTest) {
+  const DirectShearSpec s = parse_shear_config(kHead + "[shear]\ndisplacement = 1e-3\n", "short.toml").spec;
+  EXPECT_EQ(s.constant_volume_window, 0.0);
+  const DirectShearSpec t =
+      parse_shear_config(kHead + "[shear]\ndisplacement = 6e-3\nconstant_volume_window = 2e-3\n", "w.toml")
+          .spec;
+  EXPECT_EQ(t.constant_volume_window, 2e-3);
 }
 
 TEST(ShearConfig, ChangedStiffnessDerivesTheShearModulus) {
@@ -347,6 +360,13 @@ INSTANTIATE_TEST_SUITE_P(
                       "bad.toml:5: key 'shear.record_interval': ", "must be less than shear.displacement"},
         BadShearInput{"DisplacementBelowRecordInterval", kHead + "[shear]\ndisplacement = 1e-5\n", {},
                       "bad.toml:4: key 'shear.displacement': ", "must exceed shear.record_interval"},
+        BadShearInput{"ConstantVolumeWindowPastTheDisplacement",
+                      kHead + "[shear]\ndisplacement = 4e-3\nconstant_volume_window = 4e-3\n", {},
+                      "bad.toml:5: key 'shear.constant_volume_window': ", "must be less than shear.displacement"},
+        BadShearInput{"ConstantVolumeWindowNegative", kHead + "[shear]\nconstant_volume_window = -1e-3\n", {},
+                      "bad.toml:4: key 'shear.constant_volume_window': ", "must be 0 (no stop rule"},
+        BadShearInput{"ConstantVolumeSlopeZero", kHead + "[shear]\nconstant_volume_slope = 0\n", {},
+                      "bad.toml:4: key 'shear.constant_volume_slope': ", "must be positive"},
         BadShearInput{"TimeStepFraction", kHead + "[shear]\ntime_step_fraction = 1.5\n", {},
                       "bad.toml:4: key 'shear.time_step_fraction': ", "must lie in (0, 1]"},
         BadShearInput{"NegativeStress", kHead + "normal_stresses = [50e3, -1]\n", {},

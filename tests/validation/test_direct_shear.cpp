@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include "sigran/shear/direct_shear.hpp"
+#include "support/tiny_shear_box.hpp"
 
 using namespace sigran;
 
@@ -96,4 +97,31 @@ TEST(DirectShear, ConsolidationCutShortIsReportedAsNotHeld) {
   const std::string csv = consolidation_csv(r.consolidation_windows, 100e3);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
   EXPECT_EQ(csv.rfind("step,time_s,mean_stress_Pa,", 0), 0u);
+}
+
+// The stop rule (DirectShearSpec::constant_volume_window) ends a real test at the first record where it
+// holds, with a frame there, well before the displacement given as the maximum. Loose tolerances so that
+// a sample of 500 beads meets them within a millimetre: the rule then holds at the first record whose
+// window lies past the peak, so the test ends exactly one window after the peak (within a record).
+TEST(DirectShear, StopRuleEndsTheTestAtConstantVolume) {
+  DirectShearSpec spec = test::tiny_shear_box(4e-3, 2e-5);
+  spec.constant_volume_window = 0.3e-3;
+  spec.constant_volume_slope = 10.0;
+  spec.constant_volume_ratio_change = 10.0;
+  spec.frame_interval = 0.5e-3;
+  SampleReport sample;
+  const Simulation sim = prepare_sample(spec, sample);
+  const ShearReport r = run_direct_shear(sim, spec, 100e3);
+  ASSERT_TRUE(r.constant_volume.reached);
+  std::size_t peak = 0;
+  for (std::size_t k = 1; k < r.rows.size(); ++k)
+    if (r.rows[k].stress_ratio > r.rows[peak].stress_ratio) peak = k;
+  const double end = r.rows.back().shear_displacement;
+  EXPECT_LT(end, 3e-3);
+  EXPECT_NEAR(end, r.rows[peak].shear_displacement + spec.constant_volume_window,
+              1.01 * spec.record_interval);
+  EXPECT_NEAR(r.constant_volume.window_end, end, 1e-12);
+  EXPECT_FALSE(r.truncated);
+  ASSERT_FALSE(r.frames.empty());
+  EXPECT_EQ(r.frames.back().shear_displacement, end);  // the last frame is the end state
 }

@@ -1,14 +1,20 @@
-// The inner list (Simulation::inner_list) only shortens what the force loop scans: the same touching
-// pairs are met in the same order, so a run with it and one scanning the whole skin list must end in the
-// same bytes, through settling (the inner list filtered again and again as the grains move, switched off
-// while they fly, back once they rest) and through rebuilds of the skin list.
+// The inner list (Simulation::inner_list) and the adaptive skin (Simulation::adaptive_skin) only shorten
+// what the force loop scans: the same touching pairs are met in the same order, so a run with them and
+// one scanning the whole fixed-skin list must end in the same bytes, through settling (the inner list
+// filtered again and again as the grains move, switched off while they fly, back once they rest; the
+// skin shrunk and grown with the motion) and through rebuilds of the skin list.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
 #include "support/box_scene.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 using namespace sigran;
 
@@ -17,6 +23,7 @@ namespace {
 Simulation settling_box(bool inner) {
   Simulation sim = test::settling_box();
   sim.inner_list = inner;
+  sim.adaptive_skin = false;  // the inner list is used only while the skin is the largest
   return sim;
 }
 
@@ -110,4 +117,67 @@ TEST(Prefetch, OnAndOffGiveTheSameBytes) {
   EXPECT_EQ(on.energy_report().books.sliding, off.energy_report().books.sliding);
   EXPECT_GT(on.contact_count(), on.particles.size());  // a settled bed at the end
   EXPECT_GT(on.neighbors().contacts.size(), 2u * 256u);
+}
+
+// With one thread (as ctest runs it, and forced here): with several, the force blocks are balanced on the
+// lists at each rebuild, so the order of their sums follows the rebuilds and the last bits may differ.
+TEST(AdaptiveSkin, SameBytesAsTheFixedSkin) {
+#ifdef _OPENMP
+  const int previous = omp_get_max_threads();
+  omp_set_num_threads(1);
+#endif
+  Simulation adaptive = test::settling_box(), fixed = test::settling_box();
+  // The shaken box uses its skin up every ~160 steps: a target of 50 makes the rule shrink it.
+  adaptive.skin_rebuild_steps = 50;
+  fixed.adaptive_skin = false;
+  fixed.inner_list = false;
+  double smallest = 1.0, largest = 0.0;
+  for (int chunk = 0; chunk < 14; ++chunk) {
+    adaptive.run(1000);
+    fixed.run(1000);
+    ASSERT_TRUE(same_bytes(adaptive.particles.position, fixed.particles.position)) << adaptive.step_count();
+    ASSERT_TRUE(same_bytes(adaptive.particles.velocity, fixed.particles.velocity)) << adaptive.step_count();
+    ASSERT_TRUE(same_bytes(adaptive.particles.angular_velocity, fixed.particles.angular_velocity));
+    ASSERT_EQ(adaptive.contact_count(), fixed.contact_count());
+    smallest = std::min(smallest, adaptive.list_skin());
+    largest = std::max(largest, adaptive.list_skin());
+  }
+  EXPECT_EQ(adaptive.energy_report().books.damping, fixed.energy_report().books.damping);
+  EXPECT_EQ(adaptive.energy_report().books.sliding, fixed.energy_report().books.sliding);
+  EXPECT_EQ(adaptive.energy_report().books.rolling, fixed.energy_report().books.rolling);
+  // The skin really followed the motion: large while the grains fly, far less once they rest.
+  EXPECT_EQ(fixed.list_skin(), fixed.skin);
+  EXPECT_GT(largest, 0.5 * adaptive.skin);
+  EXPECT_LT(smallest, 0.2 * adaptive.skin);
+  EXPECT_GT(adaptive.list_builds(), fixed.list_builds());
+  EXPECT_GT(adaptive.contact_count(), adaptive.particles.size());  // a settled bed at the end
+  std::printf("skin %.3g m; adaptive from %.3g to %.3g m, %llu builds (fixed: %llu)\n", adaptive.skin,
+              smallest, largest, static_cast<unsigned long long>(adaptive.list_builds()),
+              static_cast<unsigned long long>(fixed.list_builds()));
+#ifdef _OPENMP
+  omp_set_num_threads(previous);
+#endif
+}
+
+// Grains drifting together at one velocity v, no contact, no gravity: each rebuild after the first sees
+// the largest displacement 2 v dt per step used up (twice: the rebuild test's bound on a pair), so the
+// skin becomes 2 v dt skin_rebuild_steps and the lists are rebuilt every skin_rebuild_steps steps.
+TEST(AdaptiveSkin, FollowsASteadyDrift) {
+  Simulation sim;
+  sim.pairs = PairTable({test::glass(5e7)});
+  sim.domain.lo = {-0.05, -0.05, -0.05};
+  sim.domain.hi = {0.05, 0.05, 0.05};
+  const Vec3 v{0.03, -0.01, 0.02};  // m/s: 1.4e-7 m per step
+  for (int k = 0; k < 27; ++k)
+    sim.particles.add({-0.02 + 0.002 * (k % 3), 0.002 * ((k / 3) % 3), 0.002 * (k / 9)}, v, {}, 0.5e-3,
+                      sim.pairs.material(0).density, 0);
+  sim.skin_rebuild_steps = 400;
+  sim.initialise();
+  const double expected = 2.0 * norm(v) * sim.time_step * 400.0;
+  ASSERT_LT(expected, 0.5 * sim.skin);  // within the clamp
+  sim.run(3000);
+  EXPECT_NEAR(sim.list_skin(), expected, 1e-9 * expected);
+  const std::uint64_t builds = sim.list_builds();
+  sim.run(4000);
+  EXPECT_NEAR(static_cast<double>(sim.list_builds() - builds), 10.0, 1.0);  // every 400 steps
 }

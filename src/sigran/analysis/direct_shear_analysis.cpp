@@ -108,6 +108,8 @@ ShearResult analyse_shear(const ShearCurve& c, const AnalysisOptions& o) {
                         x[i - 1]));
   require(std::isfinite(o.smoothing_window_m) && o.smoothing_window_m > 0.0,
           fmt::format("smoothing window {} m, must be positive", o.smoothing_window_m));
+  require(o.cv_window_m >= 0.0,
+          fmt::format("cv_window_m {}, must be 0 (cv_fraction) or positive", o.cv_window_m));
   require(o.cv_fraction > 0.0 && o.cv_fraction <= 1.0,
           fmt::format("cv_fraction {}, must be in (0, 1]", o.cv_fraction));
 
@@ -139,8 +141,9 @@ ShearResult analyse_shear(const ShearCurve& c, const AnalysisOptions& o) {
   const std::size_t ia = static_cast<std::size_t>(
       std::min_element(zr.value.begin(), zr.value.begin() + ic + 1) - zr.value.begin());
 
-  // Critical state: the last cv_fraction of the displacement.
-  const double x_cv = x.back() - o.cv_fraction * (x.back() - x.front());
+  // Critical state: the last cv_window_m, or the last cv_fraction, of the displacement.
+  const double x_cv =
+      o.cv_window_m > 0.0 ? x.back() - o.cv_window_m : x.back() - o.cv_fraction * (x.back() - x.front());
   // The allowance keeps a sample that lies on the window's start (uniform recording) inside despite
   // round-off.
   const double x_first = x_cv - 1e-9 * (x.back() - x.front());

@@ -27,8 +27,10 @@ struct AnalysisOptions {
   // jitter of a DEM platen and lowers the largest slope of a smooth tanh-shaped rise of length L only by
   // a fraction (w/2)^2 / (5 L^2), 1.25 % for L = 1 mm (see analyse_shear).
   double smoothing_window_m = 0.5e-3;
-  // Critical-state window: the last cv_fraction of the total shear displacement.
+  // Critical-state window: the last cv_window_m of shear displacement (the stop rule's window,
+  // DirectShearSpec::constant_volume_window); 0: the last cv_fraction of the total displacement.
   double cv_fraction = 0.25;
+  double cv_window_m = 0.0;
   // false (default): the peak is the largest measured stress ratio, as a laboratory reads it off its
   // curve. true: the largest value of the stress ratio smoothed with the same moving regression, which
   // is less sensitive to a single noisy sample of a small DEM sample (and, at a rounded peak, slightly
@@ -88,7 +90,8 @@ struct ShearResult {
 // - A: the lowest value of the moving regression of dz among the samples up to C (the first on a tie).
 // - B, D: the sample nearest to (x_A + x_C) / 2 and to (x_C + x_E) / 2 (the earlier one on a tie).
 // - O and E: the first and last samples.
-// - phi_cv: the samples with x >= x_E - cv_fraction (x_E - x_O); their stress ratio averaged over
+// - phi_cv: the samples with x >= x_E - cv_window_m (or x_E - cv_fraction (x_E - x_O) where
+//   cv_window_m is 0); their stress ratio averaged over
 //   displacement (trapezoidal rule divided by the window's length; the plain mean of the samples for a
 //   uniform recording interval, up to the half weight of the two end samples).
 ShearResult analyse_shear(const ShearCurve& curve, const AnalysisOptions& options = {});

@@ -140,6 +140,46 @@ DirectShearPlan plan(const DirectShearSpec& s) {
   return p;
 }
 
+ConstantVolumeCheck constant_volume_check(const std::vector<ShearRow>& rows, const DirectShearSpec& s) {
+  ConstantVolumeCheck c;
+  const double window = s.constant_volume_window;
+  if (!(window > 0.0) || rows.size() < 3) return c;
+  c.window_end = rows.back().shear_displacement;
+  c.window_start = c.window_end - window;
+  if (c.window_start < rows.front().shear_displacement) return c;
+  // The rows within the window (round-off allowed at its start, on a uniform record), and the peak before.
+  const double first = c.window_start - 1e-9 * window;
+  std::size_t k0 = rows.size();
+  while (k0 > 0 && rows[k0 - 1].shear_displacement >= first) --k0;
+  std::size_t peak = 0;
+  for (std::size_t k = 1; k < rows.size(); ++k)
+    if (rows[k].stress_ratio > rows[peak].stress_ratio) peak = k;
+  c.past_peak = peak <= k0;
+  // Least-squares slopes about the means (the window's x are displacements of order mm: centred, no
+  // cancellation).
+  const double n = static_cast<double>(rows.size() - k0);
+  double xm = 0.0, zm = 0.0, rm = 0.0;
+  for (std::size_t k = k0; k < rows.size(); ++k) {
+    xm += rows[k].shear_displacement;
+    zm += rows[k].vertical_displacement;
+    rm += rows[k].stress_ratio;
+  }
+  xm /= n, zm /= n, rm /= n;
+  double sxx = 0.0, sxz = 0.0, sxr = 0.0;
+  for (std::size_t k = k0; k < rows.size(); ++k) {
+    const double dx = rows[k].shear_displacement - xm;
+    sxx += dx * dx;
+    sxz += dx * (rows[k].vertical_displacement - zm);
+    sxr += dx * (rows[k].stress_ratio - rm);
+  }
+  if (!(sxx > 0.0)) return c;
+  c.volume_rate = sxz / sxx;
+  c.ratio_change = sxr / sxx * window;
+  c.reached = c.past_peak && std::fabs(c.volume_rate) <= s.constant_volume_slope &&
+              std::fabs(c.ratio_change) <= s.constant_volume_ratio_change;
+  return c;
+}
+
 double frame_interval(const DirectShearSpec& s) {
   return s.frame_interval > 0.0 ? s.frame_interval : s.shear_displacement / 60.0;
 }
@@ -593,17 +633,8 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
     st.error_sum += stress_error;
     ++st.error_count;
     if (d > 0.02 * s.shear_displacement) out.max_stress_error = std::max(out.max_stress_error, stress_error);
-    if (s.micro && (d >= st.next_frame - 1e-15 || finishing)) {
-      MicroFrame f = capture_frame(sim, st.frame_base, out.frames.empty() ? nullptr : &out.frames.back(), st.t_shear);
-      f.shear_displacement = d;
-      f.length = s.length;
-      f.width = s.width;
-      f.lower_height = s.lower_height;
-      f.periodic_width = s.periodic_width;
-      out.frames.push_back(std::move(f));
-      while (st.next_frame <= d + 1e-15) st.next_frame += frame_step;
-    }
-    if (d >= st.next_record - 1e-15 || finishing) {
+    const bool recording = d >= st.next_record - 1e-15 || finishing;
+    if (recording) {
       out.damping_rate_max = std::max(out.damping_rate_max, sim.damping_rate_max());
       ShearRow row;
       row.time = sim.time() - st.t_shear;
@@ -643,11 +674,27 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
       if (out.lost > 0)
         throw std::runtime_error("direct shear: " + std::to_string(out.lost) + " particle(s) left the box at " +
                                  std::to_string(d * 1e3) + " mm of shear displacement");
+      out.constant_volume = constant_volume_check(out.rows, s);
+    }
+    // The stop rule ends the test at this record, with its frame.
+    const bool constant_volume = recording && out.constant_volume.reached;
+    if (s.micro && (d >= st.next_frame - 1e-15 || finishing || constant_volume)) {
+      MicroFrame f =
+          capture_frame(sim, st.frame_base, out.frames.empty() ? nullptr : &out.frames.back(), st.t_shear);
+      f.shear_displacement = d;
+      f.length = s.length;
+      f.width = s.width;
+      f.lower_height = s.lower_height;
+      f.periodic_width = s.periodic_width;
+      out.frames.push_back(std::move(f));
+      while (st.next_frame <= d + 1e-15) st.next_frame += frame_step;
+    }
+    if (recording) {
       const std::uint64_t shear_steps = st.error_count - 1;
       const bool step_limit = s.max_shear_steps > 0 && shear_steps >= s.max_shear_steps;
       report(progress, "shearing", step_limit ? 1.0 : d / s.shear_displacement, sim);
       out.shear_steps = shear_steps;
-      if (d >= s.shear_displacement) break;
+      if (d >= s.shear_displacement || constant_volume) break;
       if (step_limit) {
         out.truncated = true;
         break;

@@ -73,6 +73,14 @@ struct DirectShearSpec {
   double record_interval = 2e-5;      // m of shear displacement between rows
   // Stop shearing after this many steps (0: at shear_displacement): a smoke test of a large sample.
   std::uint64_t max_shear_steps = 0;
+  // Stop rule (constant_volume_check): shearing ends before shear_displacement (then the maximum) once
+  // the volume is constant: over the last constant_volume_window of displacement, which lies wholly past
+  // the peak of the stress ratio, the least-squares slope dz/dx within +-constant_volume_slope and the
+  // least-squares trend of tau/sigma changing it by at most constant_volume_ratio_change. The critical
+  // state is read over that window. Window 0: no stop rule (the last quarter of the displacement).
+  double constant_volume_window = 1.5e-3;      // m
+  double constant_volume_slope = 0.01;         // |dz/dx|
+  double constant_volume_ratio_change = 0.02;  // of tau/sigma across the window (about 1 deg of phi')
   // Cap on the settling after the stiffness ramp, in steps: at real glass stiffness a bed takes tens of
   // thousands of steps to stop ringing (shared/notes), and the consolidation follows anyway.
   std::uint64_t max_settle_steps = 10000;
@@ -167,6 +175,19 @@ struct ConsolidationWindow {
   std::uint64_t shearing_friction = 0;  // 1: the shearing friction was in place (no padding in a checkpoint)
 };
 
+// The stop rule's reading of the last window of a series (DirectShearSpec::constant_volume_window).
+struct ConstantVolumeCheck {
+  bool reached = false;       // every condition met: the volume is constant
+  bool past_peak = false;     // the window starts at or after the largest stress ratio so far
+  double window_start = 0.0;  // m of shear displacement
+  double window_end = 0.0;    // m
+  double volume_rate = 0.0;   // least-squares dz/dx over the window
+  double ratio_change = 0.0;  // least-squares slope of tau/sigma times the window length
+};
+// Reads the last `spec.constant_volume_window` of `rows`; not reached while the rows span less than it
+// (or the window is 0).
+ConstantVolumeCheck constant_volume_check(const std::vector<ShearRow>& rows, const DirectShearSpec& spec);
+
 struct ShearReport {
   double normal_stress = 0.0;  // Pa, target
   double velocity = 0.0, inertial_number = 0.0;
@@ -177,6 +198,7 @@ struct ShearReport {
   double max_stress_error = 0.0;   // relative, instantaneous, during shearing (after the first 2 % of d)
   std::size_t lost = 0;            // particles outside the box (must be 0)
   bool truncated = false;          // stopped by max_shear_steps before the shear displacement
+  ConstantVolumeCheck constant_volume;  // the stop rule at the last record (reached: it stopped the test)
   std::uint64_t shear_steps = 0;
   double shear_wall_seconds = 0.0;  // wall-clock time of the shearing stage
   std::vector<MicroFrame> frames;   // every frame_interval from d = 0 (spec.micro), the last at the end

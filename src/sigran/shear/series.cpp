@@ -52,6 +52,7 @@ class StageLine {
       stage_ = stage;
       stage_start_ = last_ = now;
       steps_at_start_ = sim.step_count();
+      fraction_at_start_ = fraction;  // a resumed stage: what is left goes at the pace of this process
       next_tenth_ = 1;
     }
     const double elapsed = std::chrono::duration<double>(now - stage_start_).count();
@@ -63,7 +64,8 @@ class StageLine {
     const double rate = elapsed > 0 ? static_cast<double>(sim.step_count() - steps_at_start_) *
                                           static_cast<double>(sim.particles.size()) / elapsed
                                     : 0.0;
-    const std::string left = fraction > 0.01 ? format_duration(elapsed * (1.0 - fraction) / fraction) : "?";
+    const double done_here = fraction - fraction_at_start_;
+    const std::string left = done_here > 0.01 ? format_duration(elapsed * (1.0 - fraction) / done_here) : "?";
     std::fprintf(stderr, "%s%s %s %5.1f%%  %.3g particle-steps/s  left %s%s%s   ", terminal_ ? "\r" : "",
                  prefix_.c_str(), stage.c_str(), 100.0 * fraction, rate, left.c_str(), detail.empty() ? "" : "  ",
                  detail.c_str());
@@ -81,6 +83,7 @@ class StageLine {
   std::string prefix_, stage_;
   Clock::time_point stage_start_{}, last_{};
   std::uint64_t steps_at_start_ = 0;
+  double fraction_at_start_ = 0.0;
   int next_tenth_ = 1;
 };
 
@@ -116,11 +119,19 @@ std::string test_json(const ShearReport& r, const ShearResult& a) {
   std::ostringstream os;
   os.precision(8);
   os << "{\n  \"normal_stress_pa\": " << r.normal_stress << ",\n  \"shear_velocity_m_s\": " << r.velocity
-     << ",\n  \"inertial_number\": " << r.inertial_number << ",\n  \"consolidation\": {\"stress_pa\": "
-     << r.consolidation.stress << ", \"deviation\": " << r.consolidation.deviation << ", \"platen_height_m\": "
-     << r.consolidation.platen_height << ", \"time_s\": " << r.consolidation.time
-     << "},\n  \"stress_error_mean\": " << r.mean_stress_error << ",\n  \"stress_error_max\": " << r.max_stress_error
+     << ",\n  \"inertial_number\": " << r.inertial_number
+     << ",\n  \"consolidation\": {\"stress_pa\": " << r.consolidation.stress
+     << ", \"deviation\": " << r.consolidation.deviation
+     << ", \"platen_height_m\": " << r.consolidation.platen_height << ", \"time_s\": " << r.consolidation.time
+     << "},\n  \"stress_error_mean\": " << r.mean_stress_error
+     << ",\n  \"stress_error_max\": " << r.max_stress_error
      << ",\n  \"damping_rate_max\": " << r.damping_rate_max
+     << ",\n  \"constant_volume\": {\"reached\": " << (r.constant_volume.reached ? "true" : "false")
+     << ", \"window_start_m\": " << r.constant_volume.window_start
+     << ", \"window_end_m\": " << r.constant_volume.window_end
+     << ", \"volume_rate\": " << r.constant_volume.volume_rate
+     << ", \"ratio_change\": " << r.constant_volume.ratio_change << "}"
+     << ",\n  \"shear_steps\": " << r.shear_steps << ",\n  \"shear_wall_s\": " << r.shear_wall_seconds
      << ",\n  \"lost_particles\": " << r.lost << ",\n  \"peak_stress_ratio\": " << a.peak_stress_ratio
      << ",\n  \"phi_max_deg\": " << a.phi_max_deg << ",\n  \"psi_max_deg\": " << a.psi_max_deg
      << ",\n  \"phi_cv_deg\": " << a.phi_cv_deg << ",\n  \"states\": {";
@@ -337,7 +348,11 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
       curve.stress_ratio.push_back(row.stress_ratio);
       curve.vertical_displacement_m.push_back(row.vertical_displacement);
     }
-    const ShearResult a = analyse_shear(curve);
+    AnalysisOptions analysis;
+    // The stop rule's window (none, or one longer than the test: the last quarter).
+    if (spec.constant_volume_window < spec.shear_displacement)
+      analysis.cv_window_m = spec.constant_volume_window;
+    const ShearResult a = analyse_shear(curve, analysis);
     write_file(dir / "result.json", test_json(r, a));
     if (spec.micro) {
       const MicroSummary m = write_micro_outputs(dir / "micro", r, a, spec);

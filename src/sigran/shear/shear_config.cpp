@@ -4,6 +4,7 @@
 #include "sigran/shear/shear_config.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -38,10 +39,16 @@ constexpr std::string_view kSizesKeys[] = {"diameters", "passing", "basis"};
 constexpr std::string_view kConsolidationKeys[] = {"servo",     "response_steps", "filter_steps",
                                                    "tolerance", "max_speed",      "update_steps",
                                                    "max_steps", "response_periods"};
-constexpr std::string_view kShearKeys[] = {"displacement",       "inertial_number",
-                                           "velocity",           "record_interval",
-                                           "time_step_fraction", "deposition_time_step_fraction",
-                                           "max_steps"};
+constexpr std::string_view kShearKeys[] = {"displacement",
+                                           "inertial_number",
+                                           "velocity",
+                                           "record_interval",
+                                           "time_step_fraction",
+                                           "deposition_time_step_fraction",
+                                           "max_steps",
+                                           "constant_volume_window",
+                                           "constant_volume_slope",
+                                           "constant_volume_ratio_change"};
 constexpr std::string_view kMicroKeys[] = {"enabled", "frame_interval", "write_frames", "grid_cell_d50",
                                            "profile_bin_d50"};
 constexpr std::string_view kOutputKeys[] = {"directory"};
@@ -263,6 +270,13 @@ void read_shear(const TableReader& t, DirectShearSpec& s) {
   const std::int64_t max_steps = t.get<std::int64_t>("max_steps", 0);
   t.require("max_steps", max_steps >= 0, "must be 0 (no limit) or a positive number of shearing steps");
   s.max_shear_steps = static_cast<std::uint64_t>(max_steps);
+  s.constant_volume_window = t.get<double>("constant_volume_window", s.constant_volume_window);
+  t.require("constant_volume_window",
+            s.constant_volume_window >= 0.0 && std::isfinite(s.constant_volume_window),
+            "must be 0 (no stop rule: shear to shear.displacement) or a positive shear displacement (m)");
+  positive(t, "constant_volume_slope", s.constant_volume_slope, "|dz/dx| of a constant volume");
+  positive(t, "constant_volume_ratio_change", s.constant_volume_ratio_change,
+           "change of tau/sigma across the window at a constant volume");
 }
 
 void read_micro(const TableReader& t, DirectShearSpec& s) {
@@ -277,7 +291,7 @@ void read_micro(const TableReader& t, DirectShearSpec& s) {
 
 // Checks across sections, once every value is read.
 void check_consistency(const TableReader& box, const TableReader& sample, const TableReader& shear,
-                       const DirectShearSpec& s) {
+                       DirectShearSpec& s) {
   if (s.wall_thickness > 0.0)
     box.require("wall_thickness", s.wall_thickness > s.shear_displacement,
                 "must exceed shear.displacement (" + num(s.shear_displacement) +
@@ -289,6 +303,12 @@ void check_consistency(const TableReader& box, const TableReader& sample, const 
                 rec_key == "record_interval"
                     ? "must be less than shear.displacement (" + num(s.shear_displacement) + " m)"
                     : "must exceed shear.record_interval (" + num(s.record_interval) + " m)");
+  // The default window on a test shorter than it: no stop rule (the last quarter of the curve).
+  if (!shear.has("constant_volume_window") && s.constant_volume_window >= s.shear_displacement)
+    s.constant_volume_window = 0.0;
+  shear.require("constant_volume_window", s.constant_volume_window < s.shear_displacement,
+                "must be less than shear.displacement (" + num(s.shear_displacement) +
+                    " m, the most the test shears): the stop rule reads a window of the curve");
   const double d_max = s.size_scale * s.sizes.max_diameter();
   const std::string grain_size =
       "the largest grain (" + num(d_max) + " m after sample.size_scale) must fit inside it";

@@ -290,13 +290,15 @@ void Simulation::kick_and_drift() {
   damping_rate_max_ = dt * rate_max;
 }
 
-bool Simulation::lists_need_rebuild() const {
+double Simulation::skin_used() const {
   double wall_max = 0.0;
-  for (std::size_t w = 0; w < walls.size(); ++w)
+  for (std::size_t w = 0; w < walls.size() && w < wall_position_at_build_.size(); ++w)
     wall_max = std::max(wall_max, norm(walls[w].center - wall_position_at_build_[w]));
   const double particle_max = max_moved_since_build_;
-  return 2.0 * particle_max >= skin || particle_max + wall_max >= skin;
+  return std::max(2.0 * particle_max, particle_max + wall_max);
 }
+
+bool Simulation::lists_need_rebuild() const { return skin_used() >= list_skin_; }
 
 void Simulation::reset_forces() {
   const auto n = static_cast<std::int64_t>(particles.size());
@@ -316,8 +318,9 @@ void Simulation::update_inner_list() {
   // The gap grows with the displacement already used up, so that a moving bed filters again only each
   // time its largest displacement since the skin list's build has tripled (8 D1: valid up to D = 3 D1);
   // once that reaches the skin, the skin list itself is scanned until its next build.
-  const double gap = std::max(inner_skin_fraction * skin, 8.0 * max_moved_since_build_);
-  if (!inner_list || !(gap < skin)) return;
+  // A skin the adaptive rule has shrunk to the motion is as tight as the inner list would be.
+  const double gap = std::max(inner_skin_fraction * list_skin_, 8.0 * max_moved_since_build_);
+  if (!inner_list || list_skin_ < skin || !(gap < list_skin_)) return;
   filter_pairs(lists_.pairs, particles, domain, gap, inner_);
   inner_gap_ = gap;
   ++inner_filters_;
@@ -329,8 +332,17 @@ void Simulation::update_inner_list() {
 void Simulation::rebuild_lists() {
   inner_valid_ = false;
   scan_rows_valid_ = false;
+  const std::uint64_t steps = step_count_ - step_at_build_;
+  if (!adaptive_skin || list_skin_ <= 0.0 || list_skin_ > skin) {
+    list_skin_ = skin;
+  } else if (steps > 0 && position_at_build_.size() == particles.size()) {
+    // The rate of the last interval, as if it went on; a faster start rebuilds sooner and adapts again.
+    const double rate = skin_used() / static_cast<double>(steps);  // m per step
+    list_skin_ = std::clamp(rate * static_cast<double>(skin_rebuild_steps), 0.01 * skin, skin);
+  }
   for (auto& x : particles.position) x = domain.wrap(x);
-  lists_.build(particles, domain, walls, skin);
+  lists_.build(particles, domain, walls, list_skin_);
+  step_at_build_ = step_count_;
   balance_blocks();
   ++list_builds_;
   position_at_build_ = particles.position;
@@ -939,7 +951,9 @@ constexpr std::uint64_t kSimulationTagV1 = 0x53494752414e5331ull;
 constexpr std::uint64_t kSimulationTagV2 = 0x53494752414e5332ull;  // before the rolling torque history
 // Layout 3 (fd02d28): the damping loads without the previous ones, which a resume takes equal to them.
 constexpr std::uint64_t kSimulationTagV3 = 0x53494752414e5333ull;
-constexpr std::uint64_t kSimulationTag = 0x53494752414e5334ull;
+// Layout 4 (0204bc1): before the adaptive skin; read with the lists' skin equal to `skin`.
+constexpr std::uint64_t kSimulationTagV4 = 0x53494752414e5334ull;
+constexpr std::uint64_t kSimulationTag = 0x53494752414e5335ull;
 
 void put_wall(BinaryWriter& out, const Wall& w) {
   out.put(w.name);
@@ -1009,16 +1023,23 @@ void Simulation::save(BinaryWriter& out) const {
   out.put(damping_load_);
   out.put(damping_load_previous_);  // read by an evaluation before the next kick (initialise() again)
   out.put(damping_rate_max_);
+  out.put(list_skin_);
+  out.put<std::uint64_t>(step_at_build_);
   out.put(kSimulationTag);
 }
 
 void Simulation::load(BinaryReader& in) {
   kick_pending_ = merge_pending_ = false;  // what was held before is replaced whole
   const auto tag = in.get<std::uint64_t>();
-  if (tag != kSimulationTag && tag != kSimulationTagV3 && tag != kSimulationTagV2 && tag != kSimulationTagV1)
+  if (tag != kSimulationTag && tag != kSimulationTagV4 && tag != kSimulationTagV3 &&
+      tag != kSimulationTagV2 && tag != kSimulationTagV1)
     in.fail("not a SiGran simulation state (or another version)");
   const bool v1 = tag == kSimulationTagV1;
-  const int layout = v1 ? 1 : tag == kSimulationTagV2 ? 2 : tag == kSimulationTagV3 ? 3 : 4;
+  const int layout = v1                        ? 1
+                     : tag == kSimulationTagV2 ? 2
+                     : tag == kSimulationTagV3 ? 3
+                     : tag == kSimulationTagV4 ? 4
+                                               : 5;
   pairs.load(in);
   Particles& p = particles;
   in.get(p.position);
@@ -1079,6 +1100,14 @@ void Simulation::load(BinaryReader& in) {
     if (damping_load_.size() != damping_load_previous_.size() ||
         damping_load_.size() != (initialised_ ? n : damping_load_.size()))
       in.fail("damping loads do not match the particles");
+  }
+  list_skin_ = skin;
+  step_at_build_ = step_count_;
+  if (layout >= 5) {
+    in.get(list_skin_);
+    step_at_build_ = in.get<std::uint64_t>();
+    if (!(list_skin_ > 0.0 && list_skin_ <= skin) || step_at_build_ > step_count_)
+      in.fail("bad neighbour-list skin");
   }
   find_particle_material();
   if (in.get<std::uint64_t>() != tag) in.fail("state does not end where it should");

@@ -37,7 +37,17 @@ class Simulation {
   Vec3 gravity;           // m/s^2
   double time_step = 0;   // s; 0 = time_step_fraction * Rayleigh step
   double time_step_fraction = 0.2;
-  double skin = 0;        // m, Verlet skin; 0 = 0.4 x smallest diameter (set in initialise())
+  double skin = 0;  // m, the largest Verlet skin; 0 = 0.4 x smallest diameter (set in initialise())
+  // Adaptive skin: each rebuild sizes the skin in use (list_skin()) so that the particles, moving as fast
+  // as since the last build, use it up in about skin_rebuild_steps steps; at most `skin`, at least
+  // skin / 100. A sheared box (half of it translating at 4.5e-9 m per step) rebuilds every ~1 000 steps
+  // with a 9 um skin instead of every ~22 000 with 200 um, and scans about 3 pairs per bead instead of 5.
+  // Only the cost changes: every pair within the skin in use is listed, and the force loop meets the same
+  // touching pairs in the same order. The same bytes on one thread in a closed box; the last bits may
+  // differ with several threads (the force blocks are balanced on the lists at each rebuild) and in a
+  // periodic box (positions are wrapped at each rebuild).
+  bool adaptive_skin = true;
+  std::uint64_t skin_rebuild_steps = 1000;
   // The force loop scans an inner list: the skin list's pairs within a smaller gap (inner_skin_fraction x
   // skin at least), filtered again from it whenever the particles may have used that up (cheap: no grid;
   // a dense bed at rest lists 4.8 pairs per bead in the skin, 2.9 within 10 um). The result is the same
@@ -99,6 +109,7 @@ class Simulation {
   double damping_rate_max() const { return damping_rate_max_; }
   const NeighborList& neighbors() const { return lists_; }
   std::uint64_t list_builds() const { return list_builds_; }  // neighbour-list builds so far
+  double list_skin() const { return list_skin_; }  // m, the skin of the lists in use (adaptive_skin)
   std::uint64_t inner_list_filters() const { return inner_filters_; }  // inner lists filtered (this process)
   std::size_t scanned_pairs() const { return scanned_list().neighbors.size(); }  // pairs the force loop scans now
 
@@ -252,6 +263,9 @@ class Simulation {
   // before the opening one (the same two additions as two passes).
   void kick_and_drift();
   bool lists_need_rebuild() const;
+  // How much of the skin the motion since the last build has used, by the rebuild test's bound: twice the
+  // largest particle displacement, or the largest particle plus the largest wall displacement.
+  double skin_used() const;
   void rebuild_lists();
   // integrate_rotation: also rot += dt w for every particle (advance(); not at initialise()). The
   // rotation is an output that no force reads, so it is advanced where the force loop visits each
@@ -314,6 +328,8 @@ class Simulation {
   double rayleigh_dt_ = 0.0;
   std::uint64_t step_count_ = 0;
   std::uint64_t list_builds_ = 0;
+  double list_skin_ = 0.0;           // m, what the lists were built with (adaptive_skin; 0: not yet)
+  std::uint64_t step_at_build_ = 0;  // step_count_ at their build
   std::size_t contacts_ = 0;
   bool initialised_ = false;
   bool prefetch_now_ = false;  // this step's force loop prefetches (compute_forces, from prefetch_partners)
