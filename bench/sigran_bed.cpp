@@ -1,6 +1,7 @@
 // sigran_bed: the SiGran side of the LIGGGHTS comparison (bench/compare_liggghts.py). Prepares or
 // exports a settled bed as CSV, times a fixed number of steps on it, and dumps the contact forces of the
-// first force evaluation, so that the script can set both codes the same task and compare their answers.
+// first force evaluation, so that the script can set both codes the same task and compare their answers;
+// and times the shearing loop of a direct shear test from its checkpoint (shear-loop).
 #include <omp.h>
 #include <sys/resource.h>
 
@@ -115,6 +116,19 @@ int main(int argc, char** argv) {
   run->add_flag("--skin-list-only", skin_list_only,
                 "the force loop scans the skin list itself (no inner list), to measure what that buys");
 
+  // The engine's part of a direct shear test's shearing loop, on the state of a real test: the box's
+  // walls move and the servo holds the platen as they did, without the test's records, frames and
+  // guards (their cost is the difference to the test's own rate, in its result.json).
+  bool fixed_skin = false;
+  CLI::App* shear_loop = app.add_subcommand(
+      "shear-loop", "time STEPS steps of a direct shear test from its checkpoint; one JSON line on stdout");
+  shear_loop->add_option("--checkpoint", checkpoint_path, "RUNDIR/checkpoint/test_<stress>.ckpt")->required();
+  shear_loop->add_option("--steps", steps, "timed steps")->check(CLI::Range(1L, 1000000000L));
+  shear_loop->add_option("--warmup", warmup, "untimed steps first")->check(CLI::Range(0L, 1000000L));
+  shear_loop->add_option("--threads", threads, "OpenMP threads")->check(CLI::Range(1, 4096));
+  shear_loop->add_flag("--fixed-skin", fixed_skin,
+                       "the skin fixed at its largest (no adaptive skin), to measure what that buys");
+
   CLI::App* forces = app.add_subcommand("forces", "contact forces of the first force evaluation, as CSV");
   physics_options(forces);
   forces
@@ -133,6 +147,33 @@ int main(int argc, char** argv) {
         throw std::runtime_error(out_path + " already holds a bed of " + std::to_string(bed.position.size()) +
                                  " beads, not " + std::to_string(count) + ": remove it or name another file");
       sigran::bench::write_bed(bed, out_path, false);
+      return 0;
+    }
+    if (shear_loop->parsed()) {
+      const std::string payload = sigran::read_checkpoint(checkpoint_path);
+      sigran::BinaryReader in(payload, "checkpoint " + checkpoint_path);
+      in.get<std::uint64_t>();  // the test's tag; the simulation's own tag is checked by load()
+      sigran::Simulation sim;
+      sim.load(in);
+      omp_set_num_threads(threads);
+      sim.set_threads(threads);  // the checkpoint holds the team of the run that wrote it
+      sim.adaptive_skin = !fixed_skin;
+      sim.run(static_cast<std::uint64_t>(warmup));
+      const std::uint64_t builds = sim.list_builds();
+      const auto t0 = std::chrono::steady_clock::now();
+      sim.run(static_cast<std::uint64_t>(steps));
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double n = static_cast<double>(sim.particles.size());
+      std::printf(
+          "{\"code\": \"sigran\", \"loop\": \"direct shear\", \"particles\": %zu, \"threads\": %d, "
+          "\"steps\": %ld, "
+          "\"seconds\": %.6g, \"particle_steps_per_s\": %.6g, \"adaptive_skin\": %s, \"skin_m\": %.6g, "
+          "\"list_skin_m\": %.6g, \"list_builds\": %llu, \"scanned_per_particle\": %.6g, \"contacts\": %zu, "
+          "\"peak_rss_bytes\": %.6g}\n",
+          sim.particles.size(), threads, steps, seconds, n * static_cast<double>(steps) / seconds,
+          fixed_skin ? "false" : "true", sim.skin, sim.list_skin(),
+          static_cast<unsigned long long>(sim.list_builds() - builds),
+          static_cast<double>(sim.scanned_pairs()) / n, sim.contact_count(), peak_rss_bytes());
       return 0;
     }
     if (from_ckpt->parsed()) {

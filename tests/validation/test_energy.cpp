@@ -172,3 +172,31 @@ TEST(Determinism, TeamFixedAtInitialise) {
   GTEST_SKIP() << "built without OpenMP";
 #endif
 }
+
+TEST(Determinism, TeamChangedBetweenSteps) {
+  // set_threads() between steps (a benchmark of a 2-thread checkpoint on 1 thread): the blocks and the
+  // contacts' segments are split again, nothing spilled is lost; the state agrees with the run that kept
+  // its team to the rounding of the sums' order (as TwoThreadsAgreeWithOne), the contacts exactly.
+#ifdef _OPENMP
+  const int previous = omp_get_max_threads();
+  omp_set_num_threads(2);
+  Simulation kept = settling_gas(1500), changed = settling_gas(1500);
+  omp_set_num_threads(previous);
+  changed.set_threads(1);
+  EXPECT_EQ(changed.team(), 1);
+  kept.run(1500);
+  changed.run(1500);
+  changed.set_threads(2);  // and back
+  kept.run(500);
+  changed.run(500);
+  double max_dx = 0.0;
+  for (std::size_t i = 0; i < kept.particles.size(); ++i)
+    max_dx = std::max(max_dx, norm(kept.particles.position[i] - changed.particles.position[i]));
+  EXPECT_LT(max_dx, 1e-12) << "m";
+  EXPECT_EQ(kept.contact_count(), changed.contact_count());
+  EXPECT_GT(kept.contact_count(), 0u);
+  EXPECT_THROW(changed.set_threads(0), std::invalid_argument);
+#else
+  GTEST_SKIP() << "built without OpenMP";
+#endif
+}

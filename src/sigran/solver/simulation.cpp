@@ -1272,6 +1272,15 @@ void Simulation::find_particle_material() {
     if (m != particle_material_) particle_material_ = -1;
 }
 
+void Simulation::set_threads(int threads) {
+  if (threads < 1 || threads > 4096) throw std::invalid_argument("threads must lie in [1, 4096]");
+  complete_step();
+  team_ = threads;
+  if (!initialised_) return;
+  allocate_buffers();
+  block_start_.clear();  // balanced again, and the contacts split again, by the next force evaluation
+}
+
 void Simulation::allocate_buffers() {
   buffers_.resize(static_cast<std::size_t>(team_));
   for (auto& b : buffers_) {
@@ -1283,6 +1292,7 @@ void Simulation::allocate_buffers() {
     b.damping_load.clear();
     b.wall_force.assign(walls.size(), {});
     b.wall_torque.assign(walls.size(), {});
+    b.first = b.last = b.touched = 0;  // nothing spilled for a merge to read
   }
 }
 

@@ -40,8 +40,8 @@ class Simulation {
   double skin = 0;  // m, the largest Verlet skin; 0 = 0.4 x smallest diameter (set in initialise())
   // Adaptive skin: each rebuild sizes the skin in use (list_skin()) so that the particles, moving as fast
   // as since the last build, use it up in about skin_rebuild_steps steps; at most `skin`, at least
-  // skin / 100. A sheared box (half of it translating at 4.5e-9 m per step) rebuilds every ~1 000 steps
-  // with a 9 um skin instead of every ~22 000 with 200 um, and scans about 3 pairs per bead instead of 5.
+  // skin / 100: a slowly moving bed rebuilds a tight list often instead of a wide one seldom (the cost
+  // of a step grows with the pairs within the skin, a rebuild costs a few steps).
   // Only the cost changes: every pair within the skin in use is listed, and the force loop meets the same
   // touching pairs in the same order. The same bytes on one thread in a closed box; the last bits may
   // differ with several threads (the force blocks are balanced on the lists at each rebuild) and in a
@@ -84,6 +84,10 @@ class Simulation {
   // (at rest, not overlapping) or walls (out of contact): contact history, energy books and the energy
   // baseline carry on.
   void initialise();
+  // The OpenMP team of the force and integration regions, fixed at the first initialise() (or read
+  // from a checkpoint) so that no per-thread buffer goes stale; changed here between steps (a benchmark
+  // of a checkpoint on another thread count). The sums then run in another order: the last bits differ.
+  void set_threads(int threads);
   void step();
   // A step whose closing half kick (v += dt/2 F/m, the same for the spins) is left pending: the next
   // step() or advance() applies it in its opening pass, which adds the same half kick twice, so the
