@@ -149,9 +149,34 @@ TEST(StiffnessServo, ApproachesAtItsCapThenSettlesOnTheTarget) {
   EXPECT_LT(servo.stiffness(), 2.0 * bed.tangent(z_target));
 }
 
+// A bed that creeps as it is loaded (its surface recedes at 1 mm/s once it carries load, as a sample
+// at low friction compacts under the platen): the proportional part alone follows it with a lag, an
+// error of about K tau c that never reaches the target, so an integral that waits for the target never
+// acts (integral_from = 1) and the loop hangs below it; from 90 % of the target it acts and holds it.
+TEST(StiffnessServo, IntegralFromNinetyPercentHoldsACreepingBed) {
+  const double target = 600.0, cap = 2.0, mass = 0.09, dt = 5e-8, creep = 1e-3;  // N, m/s, kg, s, m/s
+  const ModelBed bed{1e-4, 3e7, 2e-5};
+  auto final_error = [&](double integral_from) {
+    StiffnessServo servo(target, cap, mass, 3e7, 3.0, 0.1, integral_from);
+    double travel = 0.0, receded = 0.0, worst = 0.0;
+    for (int step = 0; step < 80000; ++step) {
+      const double f = bed.load(travel - receded);
+      if (f > 0.0) receded += creep * dt;
+      travel -= servo.velocity(platen_loaded(f), 0.0, dt).z * dt;
+      if (step >= 70000) worst = std::max(worst, std::fabs(f / target - 1.0));
+    }
+    return worst;
+  };
+  const double waiting = final_error(1.0), early = final_error(0.9);
+  std::printf("  worst error over the last 10 000 steps: integral from the target %.2e, from 90 %% %.2e\n",
+              waiting, early);
+  EXPECT_GT(waiting, 0.01);
+  EXPECT_LT(early, 2e-3);
+}
+
 TEST(StiffnessServo, CheckpointContinuesIdentically) {
   const ModelBed bed{1e-4, 3e7, 2e-5};
-  StiffnessServo servo(600.0, 2.0, 0.09, 3e7);
+  StiffnessServo servo(600.0, 2.0, 0.09, 3e7, 3.0, 0.1, 0.9);
   double travel = 0.0;
   for (int k = 0; k < 3000; ++k) travel -= servo.velocity(platen_loaded(bed.load(travel)), 0.0, 5e-8).z * 5e-8;
   const std::shared_ptr<WallController> copy = round_trip(servo);

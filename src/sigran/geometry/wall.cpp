@@ -85,16 +85,18 @@ Vec3 StiffnessServo::velocity(const Wall& wall, double /*time*/, double dt) {
       window_load_ = filtered_load_;
     }
     if (filtered_load_ >= target_force_) frozen_ = true;
+    if (filtered_load_ >= integral_from_ * target_force_) integrating_ = true;
     const double error = target_force_ - filtered_load_;
-    // The integral only once the target has been reached: while loading it would wind up over the
-    // whole approach and overshoot.
-    const double integral = frozen_ ? integral_ / (2.0 * tau) : 0.0;
+    // The integral only near the target (from integral_from of it): over the whole approach it would
+    // wind up and overshoot; a bed that creeps as it is loaded keeps a proportional loop below the
+    // target, so an integral that waits for the target may never act (StiffnessServo tests).
+    const double integral = integrating_ ? integral_ / (2.0 * tau) : 0.0;
     speed = (error + integral) / (stiffness_ * tau);
     if (speed > max_speed_) {
       speed = max_speed_;
     } else if (speed < -max_speed_) {
       speed = -max_speed_;
-    } else if (frozen_) {
+    } else if (integrating_) {
       integral_ += error * dt;
     }
   }
@@ -103,7 +105,14 @@ Vec3 StiffnessServo::velocity(const Wall& wall, double /*time*/, double dt) {
 }
 
 namespace {
-enum ControllerTag : std::uint8_t { kForceServo = 1, kPaperServo = 2, kPaperServoUpdates = 3, kStiffnessServo = 4 };
+// 4: the stiffness servo before integral_from (its integral from the target on).
+enum ControllerTag : std::uint8_t {
+  kForceServo = 1,
+  kPaperServo = 2,
+  kPaperServoUpdates = 3,
+  kStiffnessServoV1 = 4,
+  kStiffnessServo = 5
+};
 }
 
 void WallController::save(BinaryWriter&) const {
@@ -129,17 +138,27 @@ void StiffnessServo::save(BinaryWriter& out) const {
                    integral_, touch_travel_, touch_load_, travel_, window_travel_, window_load_, window_time_})
     out.put(x);
   for (bool b : {started_, touched_, measured_, frozen_}) out.put<std::uint8_t>(b ? 1 : 0);
+  out.put(integral_from_);
+  out.put<std::uint8_t>(integrating_ ? 1 : 0);
 }
 
 std::shared_ptr<WallController> load_controller(BinaryReader& in) {
   const auto tag = in.get<std::uint8_t>();
-  if (tag == kStiffnessServo) {
+  if (tag == kStiffnessServo || tag == kStiffnessServoV1) {
     auto c = std::make_shared<StiffnessServo>(0.0, 0.0, 0.0, 0.0);
     for (double* x : {&c->target_force_, &c->max_speed_, &c->mass_, &c->estimate_, &c->stiffness_, &c->response_periods_,
                       &c->touch_fraction_, &c->filtered_load_, &c->integral_, &c->touch_travel_, &c->touch_load_,
                       &c->travel_, &c->window_travel_, &c->window_load_, &c->window_time_})
       in.get(*x);
     for (bool* b : {&c->started_, &c->touched_, &c->measured_, &c->frozen_}) *b = in.get<std::uint8_t>() != 0;
+    c->integral_from_ = 1.0;
+    c->integrating_ = c->frozen_;
+    if (tag == kStiffnessServo) {
+      in.get(c->integral_from_);
+      c->integrating_ = in.get<std::uint8_t>() != 0;
+      if (!(c->integral_from_ > 0.0 && c->integral_from_ <= 1.0))
+        in.fail("inconsistent stiffness servo state");
+    }
     if (!(c->mass_ > 0.0 && c->estimate_ > 0.0 && c->stiffness_ > 0.0 && c->response_periods_ > 0.0)) in.fail("inconsistent stiffness servo state");
     return c;
   }

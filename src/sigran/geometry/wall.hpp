@@ -104,15 +104,18 @@ class PaperServo final : public WallController {
 // with the load smoothed over tau / 10; the speed capped at max_speed.
 class StiffnessServo final : public WallController {
  public:
+  // integral_from: the share of the target load from which the integral acts (1: once the target has
+  // been reached; an older checkpoint is read so).
   StiffnessServo(double target_force, double max_speed, double mass, double expected_stiffness,
-                 double response_periods = 3.0, double touch_fraction = 0.1)
+                 double response_periods = 3.0, double touch_fraction = 0.1, double integral_from = 1.0)
       : target_force_(target_force),
         max_speed_(max_speed),
         mass_(mass),
         estimate_(expected_stiffness),
         stiffness_(expected_stiffness),
         response_periods_(response_periods),
-        touch_fraction_(touch_fraction) {}
+        touch_fraction_(touch_fraction),
+        integral_from_(integral_from) {}
   Vec3 velocity(const Wall& wall, double time, double dt) override;
   void save(BinaryWriter& out) const override;
   double stiffness() const { return stiffness_; }  // N/m, in use
@@ -121,10 +124,11 @@ class StiffnessServo final : public WallController {
 
  private:
   double target_force_, max_speed_, mass_, estimate_, stiffness_, response_periods_, touch_fraction_;
+  double integral_from_;
   double filtered_load_ = 0.0, integral_ = 0.0;  // N; N s of the force error
   double touch_travel_ = 0.0, touch_load_ = 0.0, travel_ = 0.0;  // m along n since the start; N
   double window_travel_ = 0.0, window_load_ = 0.0, window_time_ = 0.0;  // m, N, s: the tangent's window
-  bool started_ = false, touched_ = false, measured_ = false, frozen_ = false;
+  bool started_ = false, touched_ = false, measured_ = false, frozen_ = false, integrating_ = false;
   friend std::shared_ptr<WallController> load_controller(BinaryReader& in);
 };
 

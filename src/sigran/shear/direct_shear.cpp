@@ -747,8 +747,9 @@ ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double no
   if (s.servo == ServoKind::Stiffness) {
     double mass = 0.0;
     for (double m : sim.particles.mass) mass += m;
-    platen.controller = std::make_shared<StiffnessServo>(target_force, platen_cap, mass, stiffness,
-                                                         s.servo_response_periods);
+    platen.controller =
+        std::make_shared<StiffnessServo>(target_force, platen_cap, mass, stiffness, s.servo_response_periods,
+                                         s.servo_touch_fraction, s.servo_integral_from);
   } else if (s.servo == ServoKind::Paper) {
     platen.controller =
         std::make_shared<PaperServo>(normal_stress, area, pl.d_min, platen_cap, s.servo_update_steps);

@@ -36,9 +36,9 @@ constexpr std::string_view kSampleKeys[] = {"sizes",
                                             "rest_kinetic_ratio",
                                             "max_layer_time"};
 constexpr std::string_view kSizesKeys[] = {"diameters", "passing", "basis"};
-constexpr std::string_view kConsolidationKeys[] = {"servo",     "response_steps", "filter_steps",
-                                                   "tolerance", "max_speed",      "update_steps",
-                                                   "max_steps", "response_periods"};
+constexpr std::string_view kConsolidationKeys[] = {
+    "servo",        "response_steps", "filter_steps",     "tolerance",      "max_speed",
+    "update_steps", "max_steps",      "response_periods", "touch_fraction", "integral_from"};
 constexpr std::string_view kShearKeys[] = {"displacement",
                                            "inertial_number",
                                            "velocity",
@@ -234,6 +234,12 @@ void read_consolidation(const TableReader& t, DirectShearSpec& s) {
   positive(t, "response_periods", s.servo_response_periods, "periods sqrt(sample mass / bed stiffness)");
   t.require("response_periods", !t.has("response_periods") || s.servo == ServoKind::Stiffness,
             "applies to servo = \"stiffness\" only");
+  for (std::string_view key : {"touch_fraction", "integral_from"}) {
+    double& v = key == "touch_fraction" ? s.servo_touch_fraction : s.servo_integral_from;
+    v = t.get<double>(key, v);
+    t.require(key, v > 0.0 && v <= 1.0, "must lie in (0, 1] (a share of the target load)");
+    t.require(key, !t.has(key) || s.servo == ServoKind::Stiffness, "applies to servo = \"stiffness\" only");
+  }
   positive(t, "response_steps", s.servo_response_steps, "time steps");
   s.servo_filter_steps = t.get<double>("filter_steps", s.servo_filter_steps);
   t.require("filter_steps", s.servo_filter_steps >= 1.0, "must be at least 1 (time steps; 1 = no smoothing)");
