@@ -625,3 +625,36 @@ TEST(ConstantVolume, ReadsTheWindowsSlopes) {
   EXPECT_FALSE(constant_volume_check(falling, s).reached);
   EXPECT_NEAR(constant_volume_check(falling, s).ratio_change, -0.03, 1e-9);
 }
+
+// A test stopped while its sample still dilates: the window's dz/dx is reported, the table says "no" and
+// why, and the Taylor-corrected estimate is atan(ratio - dz/dx). The synthetic curve with a constant
+// slope 0.05 added over its whole length: the window's least-squares dz/dx is the plain curve's (4e-5,
+// the tanh's tail) plus 0.05 exactly, and its stress ratio the same.
+TEST(Table3Writers, ShortOfConstantVolumeIsFlaggedWithTaylorsCorrection) {
+  SyntheticShear syn;
+  ShearCurve c = syn.curve();
+  for (std::size_t i = 0; i < c.shear_displacement_m.size(); ++i)
+    c.vertical_displacement_m[i] += 0.05 * c.shear_displacement_m[i];
+  const ShearResult dilating = analyse_shear(c);
+  const ShearResult settled = analyse_shear(syn.curve());
+  EXPECT_NEAR(dilating.cv_volume_rate - settled.cv_volume_rate, 0.05, 1e-12);
+  EXPECT_EQ(dilating.cv_stress_ratio, settled.cv_stress_ratio);
+  EXPECT_FALSE(at_constant_volume(dilating));
+  EXPECT_TRUE(at_constant_volume(settled));
+  const double corrected = deg(std::atan(settled.cv_stress_ratio - settled.cv_volume_rate - 0.05));
+  EXPECT_NEAR(phi_cv_taylor_deg(dilating), corrected, 1e-9);
+  EXPECT_NEAR(phi_cv_taylor_deg(settled), settled.phi_cv_deg, 0.01);  // 4e-5 of dz/dx: 0.002 deg
+  const std::vector<ShearResult> t{settled, dilating};
+  const std::string md = table3_markdown(t, std::nullopt, fit_series_envelopes(t).through_origin);
+  EXPECT_NE(md.find(fmt::format("| +5.0e-02 | **no** | {:.2f} |", corrected)), std::string::npos) << md;
+  EXPECT_NE(md.find("is not a critical state"), std::string::npos);
+  EXPECT_EQ(table3_markdown({settled}, std::nullopt, std::nullopt).find("is not a critical state"),
+            std::string::npos);
+  const auto rows = parse_csv(table3_csv(t));
+  EXPECT_EQ(rows[0].at("cv_constant_volume"), "1");
+  EXPECT_EQ(rows[0].at("source"), "sigran");
+  std::size_t second = 1;
+  while (rows[second].at("source") != "sigran") ++second;
+  EXPECT_EQ(rows[second].at("cv_constant_volume"), "0");
+  EXPECT_NEAR(std::stod(rows[second].at("phi_cv_taylor_deg")), corrected, 1e-4);
+}

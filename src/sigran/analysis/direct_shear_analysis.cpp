@@ -182,6 +182,14 @@ ShearResult analyse_shear(const ShearCurve& c, const AnalysisOptions& o) {
   return res;
 }
 
+bool at_constant_volume(const ShearResult& r, double max_volume_rate) {
+  return std::fabs(r.cv_volume_rate) <= max_volume_rate;
+}
+
+double phi_cv_taylor_deg(const ShearResult& r) {
+  return degrees(std::atan(r.cv_stress_ratio - r.cv_volume_rate));
+}
+
 Envelope fit_envelope(const std::vector<double>& sigma, const std::vector<double>& tau, bool with_cohesion) {
   const auto fail = [](std::string_view what) {
     throw std::invalid_argument(fmt::format("fit_envelope: {}", what));
@@ -452,34 +460,47 @@ std::string table3_markdown(const std::vector<ShearResult>& tests,
       "vertical displacement; phi'_cv from the mean stress ratio over the critical-state window, whose "
       "dz/dx (least squares) should be near 0.\n\n";
   md +=
-      "| test | O | A | B | C | D | E | psi_max at | smoothing window | peak from | cv window | cv dz/dx |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      "| test | O | A | B | C | D | E | psi_max at | smoothing window | peak from | cv window | cv dz/dx | "
+      "constant volume | phi'_cv Taylor-corrected (deg) |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const ShearResult& r : tests) {
     md += fmt::format("| {} |", kpa_label(r.normal_stress_pa / 1e3));
     for (const CharacteristicState& s : r.states)
       md += fmt::format(" {:.3f} ({}) |", s.shear_displacement_m * 1e3, s.index);
-    md += fmt::format(" {:.3f} | {:.3f} | {} | {:.3f}-{:.3f} ({} samples) | {:+.1e} |\n",
+    md += fmt::format(" {:.3f} | {:.3f} | {} | {:.3f}-{:.3f} ({} samples) | {:+.1e} | {} | {:.2f} |\n",
                       r.psi_max_displacement_m * 1e3, r.smoothing_window_m * 1e3,
                       r.peak_from_smoothed_ratio ? "smoothed ratio" : "measured ratio",
-                      r.cv_window_start_m * 1e3, r.cv_window_end_m * 1e3, r.cv_samples, r.cv_volume_rate);
+                      r.cv_window_start_m * 1e3, r.cv_window_end_m * 1e3, r.cv_samples, r.cv_volume_rate,
+                      at_constant_volume(r) ? "yes" : "**no**", phi_cv_taylor_deg(r));
   }
+  bool short_of_cv = false;
+  for (const ShearResult& r : tests) short_of_cv = short_of_cv || !at_constant_volume(r);
+  if (short_of_cv)
+    md += fmt::format(
+        "\nWhere the volume is not constant (|dz/dx| > {}) phi'_cv above is read while the sample still "
+        "dilates or contracts, and is not a critical state. The Taylor-corrected estimate beside it is "
+        "atan(tau/sigma_n - dz/dx) over the same window (the boundary work tau dx = mu sigma_n dx + sigma_n "
+        "dz): an estimate, not a measurement.\n",
+        kConstantVolumeRate);
   return md;
 }
 
 std::string table3_csv(const std::vector<ShearResult>& tests) {
   std::string csv =
       "normal_stress_kpa,source,ratio,phi_max_deg,psi_max_deg,phi_cv_deg,peak_displacement_mm,"
-      "psi_max_displacement_mm,smoothing_window_mm,cv_window_start_mm,cv_window_end_mm,cv_volume_rate\n";
+      "psi_max_displacement_mm,smoothing_window_mm,cv_window_start_mm,cv_window_end_mm,cv_volume_rate,"
+      "cv_constant_volume,phi_cv_taylor_deg\n";
   const auto line = [&](double kpa, std::string_view source, const Row4& v, const ShearResult* r) {
     csv += fmt::format("{},{},{},{},{},{}", csv_num(kpa), source, csv_num(v.ratio), csv_num(v.phi_max),
                        csv_num(v.psi_max), csv_num(v.phi_cv));
     if (r)
-      csv += fmt::format(",{},{},{},{},{},{}\n", csv_num(r->peak_displacement_m * 1e3),
+      csv += fmt::format(",{},{},{},{},{},{},{},{}\n", csv_num(r->peak_displacement_m * 1e3),
                          csv_num(r->psi_max_displacement_m * 1e3), csv_num(r->smoothing_window_m * 1e3),
                          csv_num(r->cv_window_start_m * 1e3), csv_num(r->cv_window_end_m * 1e3),
-                         csv_num(r->cv_volume_rate));
+                         csv_num(r->cv_volume_rate), at_constant_volume(*r) ? 1 : 0,
+                         csv_num(phi_cv_taylor_deg(*r)));
     else
-      csv += ",,,,,,\n";
+      csv += ",,,,,,,,\n";
   };
   for (const ShearResult& r : tests) {
     const TestRows t = test_rows(r);
@@ -548,10 +569,12 @@ std::string table3_json(const std::vector<ShearResult>& tests, const std::option
         "over the "
         "window centred at each sample\", \"peak_from\": \"{}\", \"cv_window_start_mm\": {}, "
         "\"cv_window_end_mm\": "
-        "{}, \"cv_samples\": {}, \"cv_stress_ratio\": {}, \"cv_volume_rate\": {}}}\n    }}",
+        "{}, \"cv_samples\": {}, \"cv_stress_ratio\": {}, \"cv_volume_rate\": {}, \"cv_constant_volume\": "
+        "{}, "
+        "\"phi_cv_taylor_deg\": {}}}\n    }}",
         jnum(r.smoothing_window_m * 1e3), r.peak_from_smoothed_ratio ? "smoothed_ratio" : "measured_ratio",
         jnum(r.cv_window_start_m * 1e3), jnum(r.cv_window_end_m * 1e3), r.cv_samples, jnum(r.cv_stress_ratio),
-        jnum(r.cv_volume_rate));
+        jnum(r.cv_volume_rate), at_constant_volume(r) ? "true" : "false", jnum(phi_cv_taylor_deg(r)));
   }
   js += tests.empty() ? "],\n" : "\n  ],\n";
   js += "  \"envelopes\": {\n";

@@ -69,6 +69,16 @@ struct ShearResult {
   const CharacteristicState& state(char name) const;  // throws std::invalid_argument if not O-E
 };
 
+// Whether the critical-state window is at constant volume: |cv_volume_rate| <= max_volume_rate (the stop
+// rule's tolerance, DirectShearSpec::constant_volume_slope).
+inline constexpr double kConstantVolumeRate = 0.01;
+bool at_constant_volume(const ShearResult& r, double max_volume_rate = kConstantVolumeRate);
+// phi'_cv corrected for the dilation still going on in its window, by Taylor's energy correction for the
+// shear box: the boundary work tau dx = mu sigma_n dx + sigma_n dz, so tan(phi) = tau / sigma_n - dz/dx,
+// with the window's mean stress ratio and least-squares dz/dx. An estimate where the test stopped short
+// of constant volume (equal to phi_cv to the window's dz/dx where it did not).
+double phi_cv_taylor_deg(const ShearResult& r);
+
 // Reduces one test. Throws std::invalid_argument, naming the reason, when the curves differ in length,
 // have fewer than 10 samples, a non-finite value or a shear displacement that does not increase strictly,
 // when the normal stress is not positive, the stress ratio is never positive, or the options are out of

@@ -134,7 +134,9 @@ std::string test_json(const ShearReport& r, const ShearResult& a) {
      << ",\n  \"shear_steps\": " << r.shear_steps << ",\n  \"shear_wall_s\": " << r.shear_wall_seconds
      << ",\n  \"lost_particles\": " << r.lost << ",\n  \"peak_stress_ratio\": " << a.peak_stress_ratio
      << ",\n  \"phi_max_deg\": " << a.phi_max_deg << ",\n  \"psi_max_deg\": " << a.psi_max_deg
-     << ",\n  \"phi_cv_deg\": " << a.phi_cv_deg << ",\n  \"states\": {";
+     << ",\n  \"phi_cv_deg\": " << a.phi_cv_deg << ",\n  \"cv_volume_rate\": " << a.cv_volume_rate
+     << ",\n  \"cv_constant_volume\": " << (at_constant_volume(a) ? "true" : "false")
+     << ",\n  \"phi_cv_taylor_deg\": " << phi_cv_taylor_deg(a) << ",\n  \"states\": {";
   for (std::size_t k = 0; k < a.states.size(); ++k)
     os << (k ? ", " : "") << '"' << a.states[k].name << "\": " << a.states[k].shear_displacement_m;
   const EnergyReport& e = r.rows.back().energy;
