@@ -29,9 +29,11 @@
 namespace {
 
 // Throughput assumed for the up-front estimate, before anything is measured on this machine. Measured
-// 2026-12-15 (2-core Xeon, spatially sorted): 1.05e7 particle-steps/s shearing the full-scale test on 2
-// threads; the quick default series took 5 min 20 s where 3e6 per thread estimated 8 min 19 s.
-constexpr double assumed_particle_steps_per_thread = 4.5e6;
+// 2026-12-22 (2-core AMD EPYC): 1.06e7 particle-steps/s shearing the full-scale test on 1 thread, 1.94e7
+// on 2 (bench/results/2026-12-22-shear-loop.txt); 4.5e6 per thread estimated that series at 27 h where
+// the 200 kPa test took 2 h 41 min to constant volume. The estimate still counts the whole
+// shear.displacement: the stop rule may end a test sooner.
+constexpr double assumed_particle_steps_per_thread = 9.5e6;
 
 void error_line(const std::string& message) {
   std::string line = message;
