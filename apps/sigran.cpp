@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <new>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -252,15 +253,28 @@ int main(int argc, char** argv) {
     error_line(std::string(e.what()) + " (see sigran --help)");
     return 2;
   }
-  if (*run_cmd) return run(file, sets, out_dir, force, threads, quiet);
-  if (*shear_cmd) return shear(file, sets, out_dir, force, threads, quiet, dry_run, argv[0], false, checkpoint_minutes);
-  if (*resume_cmd) {
-    const std::filesystem::path config = std::filesystem::path(resume_dir) / "config.toml";
-    if (!std::filesystem::exists(config)) {
-      error_line(config.string() + ": missing: " + resume_dir + " is not a direct shear run directory");
-      return 2;
+  // Each command reports its own failures; this catches what escapes them between their try blocks (an
+  // allocation that fails while a request is assembled, a file-system error), so that no exception
+  // reaches std::terminate.
+  try {
+    if (*run_cmd) return run(file, sets, out_dir, force, threads, quiet);
+    if (*shear_cmd)
+      return shear(file, sets, out_dir, force, threads, quiet, dry_run, argv[0], false, checkpoint_minutes);
+    if (*resume_cmd) {
+      const std::filesystem::path config = std::filesystem::path(resume_dir) / "config.toml";
+      if (!std::filesystem::exists(config)) {
+        error_line(config.string() + ": missing: " + resume_dir + " is not a direct shear run directory");
+        return 2;
+      }
+      return shear(config.string(), {}, resume_dir, false, threads, quiet, false, argv[0], true,
+                   checkpoint_minutes);
     }
-    return shear(config.string(), {}, resume_dir, false, threads, quiet, false, argv[0], true, checkpoint_minutes);
+  } catch (const std::bad_alloc&) {
+    error_line("out of memory");
+    return 1;
+  } catch (const std::exception& e) {
+    error_line(e.what());
+    return 1;
   }
   return 2;
 }
