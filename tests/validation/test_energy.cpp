@@ -85,6 +85,18 @@ Simulation settling_gas(std::uint64_t steps) {
   sim.run(steps);
   return sim;
 }
+
+// Two runs of one scene whose sums ran in another order: positions within 1e-12 m (far below what a
+// contact dropped or counted twice would move), the same contacts, and some of them.
+void expect_same_state_to_rounding(const Simulation& a, const Simulation& b) {
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  double max_dx = 0.0;
+  for (std::size_t i = 0; i < a.particles.size(); ++i)
+    max_dx = std::max(max_dx, norm(a.particles.position[i] - b.particles.position[i]));
+  EXPECT_LT(max_dx, 1e-12) << "m";
+  EXPECT_EQ(a.contact_count(), b.contact_count());
+  EXPECT_GT(a.contact_count(), 0u);
+}
 }  // namespace
 
 TEST(Determinism, SameThreadCountSameBytes) {
@@ -131,13 +143,7 @@ TEST(Determinism, TwoThreadsAgreeWithOne) {
   omp_set_num_threads(previous);
   EXPECT_EQ(two.team(), 2);
 #endif
-  ASSERT_EQ(one.particles.size(), two.particles.size());
-  double max_dx = 0.0;
-  for (std::size_t i = 0; i < one.particles.size(); ++i)
-    max_dx = std::max(max_dx, norm(one.particles.position[i] - two.particles.position[i]));
-  EXPECT_LT(max_dx, 1e-12) << "m";
-  EXPECT_EQ(one.contact_count(), two.contact_count());
-  EXPECT_GT(one.contact_count(), 0u);
+  expect_same_state_to_rounding(one, two);
   for (std::size_t w = 0; w < one.walls.size(); ++w)
     EXPECT_LT(norm(one.walls[w].force_from_particles - two.walls[w].force_from_particles),
               1e-9 * (norm(one.walls[w].force_from_particles) + 1e-12))
@@ -189,12 +195,7 @@ TEST(Determinism, TeamChangedBetweenSteps) {
   changed.set_threads(2);  // and back
   kept.run(500);
   changed.run(500);
-  double max_dx = 0.0;
-  for (std::size_t i = 0; i < kept.particles.size(); ++i)
-    max_dx = std::max(max_dx, norm(kept.particles.position[i] - changed.particles.position[i]));
-  EXPECT_LT(max_dx, 1e-12) << "m";
-  EXPECT_EQ(kept.contact_count(), changed.contact_count());
-  EXPECT_GT(kept.contact_count(), 0u);
+  expect_same_state_to_rounding(kept, changed);
   EXPECT_THROW(changed.set_threads(0), std::invalid_argument);
 #else
   GTEST_SKIP() << "built without OpenMP";
