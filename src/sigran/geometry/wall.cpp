@@ -84,7 +84,12 @@ Vec3 StiffnessServo::velocity(const Wall& wall, double /*time*/, double dt) {
       window_travel_ = travel_;
       window_load_ = filtered_load_;
     }
-    if (filtered_load_ >= target_force_) frozen_ = true;
+    if (filtered_load_ >= target_force_ && !frozen_) {
+      // What the integral gathered on the way up would carry the platen past the target (3 % at full
+      // scale, decaying over 10 000 steps): from here it gathers only the bed's creep.
+      frozen_ = true;
+      integral_ = 0.0;
+    }
     if (filtered_load_ >= integral_from_ * target_force_) integrating_ = true;
     const double error = target_force_ - filtered_load_;
     // The integral only near the target (from integral_from of it): over the whole approach it would

@@ -107,7 +107,7 @@ class StiffnessServo final : public WallController {
   // integral_from: the share of the target load from which the integral acts (1: once the target has
   // been reached; an older checkpoint is read so).
   StiffnessServo(double target_force, double max_speed, double mass, double expected_stiffness,
-                 double response_periods = 3.0, double touch_fraction = 0.1, double integral_from = 1.0)
+                 double response_periods = 1.5, double touch_fraction = 0.3, double integral_from = 0.9)
       : target_force_(target_force),
         max_speed_(max_speed),
         mass_(mass),

@@ -57,9 +57,9 @@ struct DirectShearSpec {
   double servo_response_steps = 1600;  // proportional servo: response time in time steps
   double servo_filter_steps = 400;     // proportional servo: smoothing of the measured load, steps
   int servo_update_steps = 1;          // paper servo: time steps per eq. 7 update (1: every step, literal)
-  double servo_response_periods = 3.0;  // stiffness servo: response time in periods sqrt(sample mass / K)
-  double servo_touch_fraction = 0.1;    // stiffness servo: at the cap until the bed carries this share
-  double servo_integral_from = 1.0;     // stiffness servo: its integral acts from this share of the target
+  double servo_response_periods = 1.5;  // stiffness servo: response time in periods sqrt(sample mass / K)
+  double servo_touch_fraction = 0.3;    // stiffness servo: at the cap until the bed carries this share
+  double servo_integral_from = 0.9;     // stiffness servo: its integral acts from this share of the target
   // Smoke tests only (with max_shear_steps): shearing starts after this many consolidation steps even if
   // the stress has not held (0: no limit; the report says whether it held).
   std::uint64_t max_consolidation_steps = 0;
