@@ -346,6 +346,9 @@ void Simulation::rebuild_lists() {
   balance_blocks();
   ++list_builds_;
   position_at_build_ = particles.position;
+  // Nothing has moved since this build: the measure is then max |x - x_at_build| at every moment, which
+  // load() recomputes from the positions, so a state read back rebuilds when the original would have.
+  max_moved_since_build_ = 0.0;
   wall_position_at_build_.resize(walls.size());
   for (std::size_t w = 0; w < walls.size(); ++w) wall_position_at_build_[w] = walls[w].center;
 }
@@ -1069,6 +1072,13 @@ void Simulation::load(BinaryReader& in) {
   for (double* x : {&time_step, &time_step_fraction, &skin, &time_, &rayleigh_dt_}) in.get(*x);
   lists_.load(in, std::min(layout, 3));
   in.get(position_at_build_);
+  // The displacement since the last build, as the last drift measured it (a skin_used() after the read
+  // must equal the original's: the list is rebuilt, and the skin adapted, at the same step).
+  double moved2 = 0.0;
+  if (position_at_build_.size() == n)
+    for (std::size_t i = 0; i < n; ++i)
+      moved2 = std::max(moved2, norm2(p.position[i] - position_at_build_[i]));
+  max_moved_since_build_ = std::sqrt(moved2);
   block_start_.clear();  // v1: balanced at the first force evaluation
   if (!v1) in.get(block_start_);
   inner_valid_ = false;
