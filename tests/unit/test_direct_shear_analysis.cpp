@@ -170,13 +170,22 @@ std::vector<std::map<std::string, std::string>> parse_csv(const std::string& tex
   return rows;
 }
 
+// The peak as a laboratory reads it (the largest sample): the synthetic series' peaks are single samples.
+ShearResult analyse_raw_peak(const ShearCurve& c) {
+  AnalysisOptions o;
+  o.peak_from_smoothed_ratio = false;
+  return analyse_shear(c, o);
+}
+
 }  // namespace
 
 // ---- One test ----------------------------------------------------------------------------------------
 
 TEST(DirectShearAnalysis, SyntheticCurveGivesKnownAnglesAndStates) {
   const SyntheticShear syn;
-  const ShearResult r = analyse_shear(syn.curve());
+  AnalysisOptions raw_peak;
+  raw_peak.peak_from_smoothed_ratio = false;
+  const ShearResult r = analyse_shear(syn.curve(), raw_peak);
 
   // The peak is a sample (x = 2 mm); phi_max from the ratio itself.
   EXPECT_DOUBLE_EQ(r.peak_stress_ratio, syn.r_peak);
@@ -256,15 +265,74 @@ TEST(DirectShearAnalysis, SmoothedPeakIgnoresASpike) {
     c.stress_ratio[i] = r0 - q * u * u;
   }
   c.stress_ratio[400] += 0.2;  // a spike at 4 mm, above the true peak
-  EXPECT_EQ(analyse_shear(c).state('C').index, 400u);
-  AnalysisOptions o;
-  o.peak_from_smoothed_ratio = true;
-  const ShearResult r = analyse_shear(c, o);
+  AnalysisOptions raw_peak;
+  raw_peak.peak_from_smoothed_ratio = false;
+  EXPECT_EQ(analyse_shear(c, raw_peak).state('C').index, 400u);
+  const ShearResult r = analyse_shear(c);  // the default: the smoothed ratio
   EXPECT_TRUE(r.peak_from_smoothed_ratio);
   EXPECT_EQ(r.state('C').index, 200u);
   // 51 samples 0.01 mm apart: mean(u^2) = (0.01 mm)^2 * 25 * 26 / 3.
   const double mean_u2 = 1e-10 * 25.0 * 26.0 / 3.0;
   EXPECT_NEAR(r.peak_stress_ratio, r0 - q * mean_u2, 1e-12);
+}
+
+// A dense sample that never contracts: z = (s L / 2)(1 + tanh((x - x0) / L)) rises from the start, so the
+// lowest platen position is O. A is then the onset of dilation, where the slope (s / 2) sech^2((x - x0) / L)
+// reaches a tenth of its largest value s / 2: x0 - L acosh(sqrt(10)) = 2.5 - 1.818 = 0.682 mm. The
+// regression shifts the slope there by about f''' h^2 / 10 (relative 0.4 h^2 / L^2 = 2.5 %), which moves
+// the crossing by 0.01 mm: within 0.03 mm.
+TEST(DirectShearAnalysis, DenseSampleWithoutContractionHasItsOnsetAsA) {
+  const double s = 0.4, l = 1e-3, x0 = 2.5e-3;
+  ShearCurve c;
+  c.normal_stress_pa = 200e3;
+  for (int i = 0; i <= 800; ++i) {
+    const double x = i * 1e-5;
+    c.shear_displacement_m.push_back(x);
+    c.stress_ratio.push_back(0.5 + 0.1 * std::exp(-(x - x0) * (x - x0) / (2 * l * l)));  // peak at x0
+    c.vertical_displacement_m.push_back(0.5 * s * l * (1 + std::tanh((x - x0) / l)));
+  }
+  const ShearResult r = analyse_shear(c);
+  EXPECT_NEAR(r.state('A').shear_displacement_m, x0 - l * std::acosh(std::sqrt(10.0)), 3e-5);
+  EXPECT_EQ(r.state('C').index, 250u);
+  for (std::size_t k = 1; k < 6; ++k) EXPECT_GT(r.states[k].index, r.states[k - 1].index);
+}
+
+// A loose sample that contracts by half a millimetre first keeps the end of contraction as A, although
+// its dilation also starts there.
+TEST(DirectShearAnalysis, LooseSampleKeepsTheEndOfContractionAsA) {
+  ShearCurve c;
+  c.normal_stress_pa = 50e3;
+  for (int i = 0; i <= 800; ++i) {
+    const double x = i * 1e-5;
+    c.shear_displacement_m.push_back(x);
+    c.stress_ratio.push_back(0.5 * (1 - std::exp(-x / 1e-3)));  // rising to a plateau: no peak before E
+    c.vertical_displacement_m.push_back(1e2 * (x - 1.5e-3) * (x - 1.5e-3) - 2.25e-4);  // lowest at 1.5 mm
+  }
+  const ShearResult r = analyse_shear(c);
+  EXPECT_EQ(r.state('A').index, 150u);
+  // The ratio rises to the end: C would be E; each state keeps a sample of its own.
+  EXPECT_EQ(r.state('E').index, 800u);
+  for (std::size_t k = 1; k < 6; ++k) EXPECT_GT(r.states[k].index, r.states[k - 1].index) << k;
+}
+
+// A late bump 0.2 mm wide lifts the raw ratio to 0.621, above the true peak 0.6; the smoothed ratio (on
+// the bump's symmetric 0.5 mm window the local fit's value is the window's mean) averages it down to
+// 0.501 + 0.12 x 0.1 / 0.5 = 0.525, and the peak stays where it is.
+TEST(DirectShearAnalysis, SmoothedPeakIgnoresALateBump) {
+  ShearCurve c;
+  c.normal_stress_pa = 400e3;
+  for (int i = 0; i <= 800; ++i) {
+    const double x = i * 1e-5;
+    c.shear_displacement_m.push_back(x);
+    double ratio = 0.5 + 0.1 * std::exp(-(x - 2e-3) * (x - 2e-3) / 2e-6);  // 0.6 at 2 mm, 0.5 at 5 mm
+    if (std::abs(x - 5e-3) < 1e-4) ratio += 0.06 * (1 + std::cos(std::numbers::pi * (x - 5e-3) / 1e-4));
+    c.stress_ratio.push_back(ratio);
+    c.vertical_displacement_m.push_back(1e-4 * std::tanh(x / 1e-3));
+  }
+  AnalysisOptions raw_peak;
+  raw_peak.peak_from_smoothed_ratio = false;
+  EXPECT_EQ(analyse_shear(c, raw_peak).state('C').index, 500u);
+  EXPECT_EQ(analyse_shear(c).state('C').index, 200u);
 }
 
 TEST(DirectShearAnalysis, MovingRegressionExactOnLinesAndParabolas) {
@@ -427,7 +495,7 @@ TEST(MohrCoulombEnvelope, SeriesEnvelopesFromPeakRatios) {
     SyntheticShear syn;
     syn.normal_stress_pa = s;
     syn.r_peak = 0.7;  // the same ratio at every stress: the envelope is a line through the origin
-    tests.push_back(analyse_shear(syn.curve()));
+    tests.push_back(analyse_raw_peak(syn.curve()));
   }
   const SeriesEnvelopes e = fit_series_envelopes(tests);
   ASSERT_TRUE(e.with_cohesion.has_value());
@@ -474,7 +542,7 @@ std::vector<ShearResult> series() {
     SyntheticShear syn;
     syn.normal_stress_pa = s;
     syn.r_peak = 0.6 + 5e3 / s;  // 0.7, 0.625, 0.6125, 0.65
-    out.push_back(analyse_shear(syn.curve()));
+    out.push_back(analyse_raw_peak(syn.curve()));
   }
   return out;
 }

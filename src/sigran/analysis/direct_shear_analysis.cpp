@@ -138,8 +138,19 @@ ShearResult analyse_shear(const ShearCurve& c, const AnalysisOptions& o) {
   }
   res.psi_max_deg = degrees(std::atan(zr.slope[ipsi]));
   res.psi_max_displacement_m = x[ipsi];
-  const std::size_t ia = static_cast<std::size_t>(
-      std::min_element(zr.value.begin(), zr.value.begin() + ic + 1) - zr.value.begin());
+  std::size_t ia = static_cast<std::size_t>(std::min_element(zr.value.begin(), zr.value.begin() + ic + 1) -
+                                            zr.value.begin());
+  // A dense sample does not contract: its lowest smoothed position is O, or within half a smoothing
+  // window of it. A is then the onset of dilation: the first sample before C whose smoothed slope
+  // reaches a tenth of the largest (tan psi_max).
+  if (x[ia] - x[0] < 0.5 * o.smoothing_window_m && zr.slope[ipsi] > 0.0) {
+    const double onset = kDilationOnsetShare * zr.slope[ipsi];
+    for (std::size_t i = 1; i <= std::max(ic, ipsi); ++i)
+      if (zr.slope[i] >= onset) {
+        ia = i;
+        break;
+      }
+  }
 
   // Critical state: the last cv_window_m, or the last cv_fraction, of the displacement.
   const double x_cv =
@@ -172,12 +183,16 @@ ShearResult analyse_shear(const ShearCurve& c, const AnalysisOptions& o) {
     res.cv_volume_rate = sxz / sxx;
   }
 
-  // Characteristic states.
+  // Characteristic states, each its own sample: O < A < B < C < D < E (a peak on the last samples, or an
+  // onset at the peak, moves a neighbour by the samples it needs; n >= 10 leaves room).
   const std::size_t ie = n - 1;
-  const std::size_t ib = nearest_sample(x, 0.5 * (x[ia] + x[ic]));
-  const std::size_t id = nearest_sample(x, 0.5 * (x[ic] + x[ie]));
+  std::array<std::size_t, 6> idx{0, ia, nearest_sample(x, 0.5 * (x[ia] + x[ic])), ic, 0, ie};
+  idx[4] = nearest_sample(x, 0.5 * (x[ic] + x[ie]));
+  for (std::size_t k = 1; k < idx.size(); ++k) idx[k] = std::max(idx[k], idx[k - 1] + 1);
+  idx.back() = ie;
+  for (std::size_t k = idx.size() - 1; k-- > 0;) idx[k] = std::min(idx[k], idx[k + 1] - 1);
   const std::array<std::pair<char, std::size_t>, 6> at{
-      {{'O', 0}, {'A', ia}, {'B', ib}, {'C', ic}, {'D', id}, {'E', ie}}};
+      {{'O', idx[0]}, {'A', idx[1]}, {'B', idx[2]}, {'C', idx[3]}, {'D', idx[4]}, {'E', idx[5]}}};
   for (std::size_t k = 0; k < at.size(); ++k) res.states[k] = {at[k].first, at[k].second, x[at[k].second]};
   return res;
 }

@@ -31,11 +31,11 @@ struct AnalysisOptions {
   // DirectShearSpec::constant_volume_window); 0: the last cv_fraction of the total displacement.
   double cv_fraction = 0.25;
   double cv_window_m = 0.0;
-  // false (default): the peak is the largest measured stress ratio, as a laboratory reads it off its
-  // curve. true: the largest value of the stress ratio smoothed with the same moving regression, which
-  // is less sensitive to a single noisy sample of a small DEM sample (and, at a rounded peak, slightly
-  // lower than the raw one).
-  bool peak_from_smoothed_ratio = false;
+  // true (default): the peak is the largest value of the stress ratio smoothed with the same moving
+  // regression (0.5 mm), which a single noisy sample of a small DEM sample cannot lift (at a rounded peak
+  // it is slightly lower than the raw one; a late bump must be half a window wide to count). false: the
+  // largest measured stress ratio, as a laboratory reads it off its curve.
+  bool peak_from_smoothed_ratio = true;
 };
 
 // A characteristic state of the paper's Figure 2: O start, A onset of dilation, B half-way from A to C,
@@ -69,6 +69,10 @@ struct ShearResult {
   const CharacteristicState& state(char name) const;  // throws std::invalid_argument if not O-E
 };
 
+// State A of a sample that does not contract: where the dilation rate first reaches this share of its
+// largest value.
+inline constexpr double kDilationOnsetShare = 0.1;
+
 // Whether the critical-state window is at constant volume: |cv_volume_rate| <= max_volume_rate (the stop
 // rule's tolerance, DirectShearSpec::constant_volume_slope).
 inline constexpr double kConstantVolumeRate = 0.01;
@@ -97,9 +101,14 @@ double phi_cv_taylor_deg(const ShearResult& r);
 //   psi_max_displacement_m.
 // - C (peak): the sample of the largest stress ratio (see peak_from_smoothed_ratio); the first one on a
 //   tie. phi_max = atan(peak ratio).
-// - A: the lowest value of the moving regression of dz among the samples up to C (the first on a tie).
+// - A: the lowest value of the moving regression of dz among the samples up to C (the first on a tie):
+//   the end of contraction. Where that is O or within half a smoothing window of it (a dense sample that
+//   never contracts), the onset of dilation instead: the first sample after O whose regression slope
+//   reaches kDilationOnsetShare of tan(psi_max).
 // - B, D: the sample nearest to (x_A + x_C) / 2 and to (x_C + x_E) / 2 (the earlier one on a tie).
 // - O and E: the first and last samples.
+// - Every state is its own sample (O < A < B < C < D < E): where two would coincide (a peak at the
+//   onset, on a short curve), the later one moves to the next sample, and back from E if needed.
 // - phi_cv: the samples with x >= x_E - cv_window_m (or x_E - cv_fraction (x_E - x_O) where
 //   cv_window_m is 0); their stress ratio averaged over
 //   displacement (trapezoidal rule divided by the window's length; the plain mean of the samples for a

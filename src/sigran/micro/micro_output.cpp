@@ -28,6 +28,19 @@ std::size_t nearest_frame(const std::vector<MicroFrame>& frames, double d) {
   return best;
 }
 
+// The frame of each state: the nearest one, and each state its own frame where there are enough (two
+// states nearest to one frame: the later moves to the next frame, and back from the last if needed).
+std::vector<std::size_t> state_frames(const std::vector<MicroFrame>& frames, const ShearResult& result) {
+  std::vector<std::size_t> f;
+  for (const CharacteristicState& st : result.states)
+    f.push_back(nearest_frame(frames, st.shear_displacement_m));
+  if (frames.size() < f.size()) return f;
+  for (std::size_t k = 1; k < f.size(); ++k) f[k] = std::max(f[k], f[k - 1] + 1);
+  f.back() = std::min(f.back(), frames.size() - 1);
+  for (std::size_t k = f.size() - 1; k-- > 0;) f[k] = std::min(f[k], f[k + 1] - 1);
+  return f;
+}
+
 // The three VTK files of a frame (particles_<tag>.vtp, contacts_<tag>.vtp, walls_<tag>.vtp) and their
 // entries in a collection, whose time axis is the shear displacement in mm.
 void write_frame_vtk(const fs::path& dir, const std::string& tag, const MicroFrame& frame, std::vector<PvdEntry>& pvd) {
@@ -99,11 +112,12 @@ MicroSummary write_micro_outputs(const fs::path& dir, const ShearReport& report,
   std::string fabric_rows =
       "state,set,contacts,f1,f2,f3,anisotropy,principal_difference,major_angle_xz_deg,mean_normal_force_N\n";
   bool extent_header = false;
+  const std::vector<std::size_t> frame_of = state_frames(report.frames, result);
   for (std::size_t k = 0; k < result.states.size(); ++k) {
     MicroState& st = out.states[k];
     st.name = result.states[k].name;
     st.shear_displacement = result.states[k].shear_displacement_m;
-    st.frame = nearest_frame(report.frames, st.shear_displacement);
+    st.frame = frame_of[k];
     MicroFrame frame = report.frames[st.frame];
     frame.state = st.name;
     st.frame_displacement = frame.shear_displacement;
