@@ -2,9 +2,10 @@
 // Exit status: 0 success, 2 a configuration or usage error (one line "sigran: error: ..." on stderr),
 // 1 a failure while running. Command-line settings become overrides of the scenario, so that the
 // resolved scenario.toml written into the run directory records exactly what ran.
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -15,11 +16,13 @@
 #include <new>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "sigran/io/progress.hpp"
 #include "sigran/io/run_output.hpp"
 #include "sigran/io/scenario.hpp"
+#include "sigran/shear/replicates.hpp"
 #include "sigran/shear/series.hpp"
 #include "sigran/shear/shear_config.hpp"
 
@@ -121,6 +124,75 @@ extern "C" void on_stop_signal(int signal) {
   std::signal(signal, SIG_DFL);
 }
 
+// The plotting script ships beside the program's source tree: <repo>/scripts, the binary in <repo>/build/*.
+std::string find_plot_script(const std::string& program) {
+  const std::filesystem::path exe = std::filesystem::absolute(program);
+  for (std::filesystem::path dir = exe.parent_path(); !dir.empty() && dir != dir.parent_path();
+       dir = dir.parent_path())
+    if (std::filesystem::exists(dir / "scripts" / "plot_direct_shear.py"))
+      return (dir / "scripts" / "plot_direct_shear.py").string();
+  return {};
+}
+
+// `sigran shear FILE` with test.replicates = N > 1: N series from seeds seed .. seed + N - 1, each run
+// by a child process of this program (src/sigran/shear/replicates.hpp).
+int shear_replicates(const std::string& file, const sigran::ShearSeriesConfig& cfg, bool force, bool quiet,
+                     bool dry_run, const std::string& program, bool resume, double checkpoint_minutes) {
+  sigran::ReplicateRequest req;
+  std::error_code ec;
+  req.program = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) req.program = std::filesystem::absolute(program);
+  req.directory = cfg.output_directory;
+  req.resolved_config = sigran::format_toml(cfg.resolved, sigran::shear_config_schema());
+  req.normal_stresses = cfg.normal_stresses;
+  req.first_seed = cfg.spec.seed;
+  req.replicates = cfg.replicates;
+  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  req.threads_per_job = cfg.threads > 0 ? cfg.threads : 1;
+  req.jobs = cfg.jobs > 0 ? cfg.jobs : std::max(1, cores / req.threads_per_job);
+  req.jobs = std::min(req.jobs, cfg.replicates);
+  req.checkpoint_minutes = checkpoint_minutes;
+  req.force = force;
+  req.resume = resume;
+  req.quiet = quiet;
+  req.plot_script = find_plot_script(program);
+  req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  try {
+    const sigran::SeriesEstimate est = sigran::estimate_series(
+        cfg.spec, cfg.normal_stresses, assumed_particle_steps_per_thread * req.threads_per_job);
+    const int rounds = (cfg.replicates + req.jobs - 1) / req.jobs;
+    fmt::print(stderr,
+               "sigran: {}: {} replicates of a direct shear series ({} particles each), {} at a time on {} "
+               "thread{} each; estimated {} -> {}\n",
+               cfg.name, cfg.replicates, est.particles, req.jobs, req.threads_per_job,
+               req.threads_per_job == 1 ? "" : "s", sigran::format_duration(rounds * est.seconds),
+               req.directory.string());
+    const double available = sigran::available_memory_bytes();
+    if (available > 0.0 && req.jobs * est.memory_bytes > 0.9 * available)
+      throw std::invalid_argument(
+          fmt::format("{}: {} replicate processes need about {:.3g} GB of memory and this machine has {:.3g} "
+                      "GB available: "
+                      "fewer at a time (test.jobs), or fewer particles",
+                      file, req.jobs, req.jobs * est.memory_bytes / 1e9, available / 1e9));
+    if (dry_run) return 0;
+    const sigran::ReplicateOutcome out = sigran::run_replicates(req, std::cout);
+    (void)out;
+  } catch (const sigran::Interrupted& e) {
+    fmt::print(stderr, "sigran: {}; continue with: sigran resume {}\n", e.what(), req.directory.string());
+    const int signal = g_stop_signal.load();
+    return 128 + (signal != 0 ? signal : SIGINT);
+  } catch (const std::invalid_argument& e) {
+    error_line(e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    error_line(e.what());
+    return 1;
+  }
+  return 0;
+}
+
 // `sigran shear FILE` (or `sigran resume DIR`, which reads DIR/config.toml): a direct shear series
 // (src/sigran/shear/series.hpp) into a run directory.
 int shear(const std::string& file, std::vector<std::string> overrides, const std::string& out_dir, bool force,
@@ -135,6 +207,8 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
     error_line(e.what());
     return 2;
   }
+  if (cfg.replicates > 1)
+    return shear_replicates(file, cfg, force, quiet, dry_run, program, resume, checkpoint_minutes);
 #ifdef _OPENMP
   if (cfg.threads > 0) omp_set_num_threads(cfg.threads);
 #endif
@@ -151,13 +225,7 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
   req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
-  // The plotting script ships beside the program's source tree: <repo>/scripts, the binary in <repo>/build/*.
-  const std::filesystem::path exe = std::filesystem::absolute(program);
-  for (std::filesystem::path dir = exe.parent_path(); !dir.empty() && dir != dir.parent_path(); dir = dir.parent_path())
-    if (std::filesystem::exists(dir / "scripts" / "plot_direct_shear.py")) {
-      req.plot_script = (dir / "scripts" / "plot_direct_shear.py").string();
-      break;
-    }
+  req.plot_script = find_plot_script(program);
   const int n_threads = threads_in_use();
   try {
     const sigran::SeriesEstimate est =
@@ -225,6 +293,14 @@ int main(int argc, char** argv) {
   shear_cmd->add_flag("--force", force, "write into a run directory that already holds files");
   shear_cmd->add_option("--threads", threads, "OpenMP threads (0: OpenMP's default)")->check(CLI::Range(0, 4096));
   shear_cmd->add_flag("--quiet,-q", quiet, "no progress lines on stderr");
+  int replicates = 0, jobs = -1;
+  shear_cmd
+      ->add_option("--replicates", replicates,
+                   "samples from seeds seed, seed + 1, ...: one series each, "
+                   "with mean and spread (sets test.replicates)")
+      ->check(CLI::Range(1, 1000));
+  shear_cmd->add_option("--jobs", jobs, "replicate processes at a time (0: one per core; sets test.jobs)")
+      ->check(CLI::Range(0, 256));
   shear_cmd->add_flag("--dry-run", dry_run, "check the configuration, print the size and the estimate, run nothing");
 
   shear_cmd->add_option("--checkpoint-minutes", checkpoint_minutes,
@@ -258,8 +334,11 @@ int main(int argc, char** argv) {
   // reaches std::terminate.
   try {
     if (*run_cmd) return run(file, sets, out_dir, force, threads, quiet);
-    if (*shear_cmd)
+    if (*shear_cmd) {
+      if (replicates > 0) sets.push_back("test.replicates=" + std::to_string(replicates));
+      if (jobs >= 0) sets.push_back("test.jobs=" + std::to_string(jobs));
       return shear(file, sets, out_dir, force, threads, quiet, dry_run, argv[0], false, checkpoint_minutes);
+    }
     if (*resume_cmd) {
       const std::filesystem::path config = std::filesystem::path(resume_dir) / "config.toml";
       if (!std::filesystem::exists(config)) {

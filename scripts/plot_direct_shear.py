@@ -12,7 +12,8 @@ other columns are ignored). Writes into DIR (default SERIES_DIR):
 
 - figure2_stress_ratio_dilation.png: stress ratio and vertical displacement of the platen against shear
   displacement, one curve per test, the peak (state C) marked on both panels and the lowest platen
-  position (state A) on the lower one;
+  position (state A) on the lower one; replicates (several tests at one normal stress, from different
+  seeds) share their stress's colour, thinner, so that their spread shows as the width of the bundle;
 - figure3_failure_envelope.png: tau_peak against sigma_n, our tests with our Mohr-Coulomb envelopes (with
   a cohesion and through the origin) and the paper's Table 3 points, experiment and DEM.
 """
@@ -77,6 +78,9 @@ def state_index(test, name, x_mm):
 def figure2(series_dir, tests, out_path):
     fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(6.5, 7.5))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    stresses = sorted({t["normal_stress_kpa"] for t in tests})
+    replicated = len(stresses) < len(tests)
+    labelled = set()
     for k, test in enumerate(tests):
         if not test.get("curve_csv"):
             fail(f"test at {test['normal_stress_kpa']} kPa: summary.json names no curve_csv")
@@ -84,19 +88,26 @@ def figure2(series_dir, tests, out_path):
         x = curve["shear_displacement_m"] * 1e3
         r = curve["stress_ratio"]
         z = curve["vertical_displacement_m"] * 1e3
-        colour = colours[k % len(colours)]
-        label = f"{test['normal_stress_kpa']:g} kPa"
-        top.plot(x, r, color=colour, lw=1.2, label=label)
-        bottom.plot(x, z, color=colour, lw=1.2, label=label)
+        sigma = test["normal_stress_kpa"]
+        colour = colours[stresses.index(sigma) % len(colours)]
+        label = None
+        if sigma not in labelled:
+            count = sum(1 for t in tests if t["normal_stress_kpa"] == sigma)
+            label = f"{sigma:g} kPa" + (f" ({count} replicates)" if count > 1 else "")
+            labelled.add(sigma)
+        lw, ms = (0.8, 5) if replicated else (1.2, 7)
+        top.plot(x, r, color=colour, lw=lw, label=label)
+        bottom.plot(x, z, color=colour, lw=lw, label=label)
         ic = state_index(test, "C", x)
         if ic is not None:
             first = k == 0
-            top.plot(x[ic], r[ic], "o", mfc=colour, mec="k", ms=7, zorder=5, label="C (peak)" if first else None)
-            bottom.plot(x[ic], z[ic], "o", mfc=colour, mec="k", ms=7, zorder=5)
-            top.annotate("C", (x[ic], r[ic]), textcoords="offset points", xytext=(4, 6), fontsize=8)
+            top.plot(x[ic], r[ic], "o", mfc=colour, mec="k", ms=ms, zorder=5, label="C (peak)" if first else None)
+            bottom.plot(x[ic], z[ic], "o", mfc=colour, mec="k", ms=ms, zorder=5)
+            if not replicated:
+                top.annotate("C", (x[ic], r[ic]), textcoords="offset points", xytext=(4, 6), fontsize=8)
         ia = state_index(test, "A", x)
         if ia is not None:
-            bottom.plot(x[ia], z[ia], "v", mfc="none", mec=colour, ms=7, zorder=5,
+            bottom.plot(x[ia], z[ia], "v", mfc="none", mec=colour, ms=ms, zorder=5,
                         label="A (lowest platen)" if k == 0 else None)
     top.set_ylabel(r"stress ratio $\tau / \sigma_n$")
     top.set_ylim(bottom=0.0)

@@ -154,6 +154,15 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
   set_tests_properties(cli.shear_stop_and_resume_same_bytes PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()
 
+# Replicates through the program: two tiny series in parallel processes, their mean and sd recomputed from
+# each replicate's own table, and the same run stopped by SIGTERM and resumed to the same table.
+if(EXISTS ${SIGRAN_PLOT_PYTHON})
+  add_test(NAME cli.shear_replicates_statistics_and_resume
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_replicates.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/replicates)
+  set_tests_properties(cli.shear_replicates_statistics_and_resume PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+endif()
+
 # A series far larger than any machine's memory (1e8 beads: about 4 TB) is refused before it starts.
 add_test(NAME cli.shear_memory_refused_exits_2
          COMMAND ${SIGRAN_CLI_CHECK}

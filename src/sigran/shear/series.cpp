@@ -32,12 +32,6 @@ using Clock = std::chrono::steady_clock;
 
 void write_file(const fs::path& path, const std::string& content) { write_atomically(path, {content}); }
 
-std::string kpa_label(double stress) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%gkPa", stress / 1e3);
-  return buf;
-}
-
 // One progress line per stage on stderr: redrawn in place on a terminal; otherwise (a log file) at every
 // tenth of the stage and at least every five minutes, so that a long stage still shows it is alive.
 class StageLine {
@@ -160,6 +154,32 @@ void mark_done(const fs::path& done, const fs::path& checkpoint, const ShearResu
 
 }  // namespace
 
+std::string stress_label(double stress) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%gkPa", stress / 1e3);
+  return buf;
+}
+
+std::vector<ShearResult> read_series_results(const fs::path& directory, const std::vector<double>& stresses,
+                                             std::size_t& missing) {
+  std::vector<ShearResult> out;
+  missing = 0;
+  for (double stress : stresses) {
+    const fs::path done = directory / "checkpoint" / ("test_" + stress_label(stress) + ".done");
+    if (!fs::exists(done)) {
+      ++missing;
+      continue;
+    }
+    const std::string payload = read_checkpoint(done);
+    BinaryReader in(payload, "checkpoint " + done.string());
+    if (in.get<std::uint8_t>() != 0)
+      out.push_back(in.get<ShearResult>());
+    else
+      ++missing;
+  }
+  return out;
+}
+
 SeriesEstimate estimate_series(const DirectShearSpec& spec, const std::vector<double>& stresses, double rate) {
   const DirectShearPlan p = plan(spec);
   SeriesEstimate e;
@@ -216,8 +236,8 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
   if (req.normal_stresses.empty()) throw std::invalid_argument("no normal stresses to test");
   for (std::size_t a = 0; a < req.normal_stresses.size(); ++a)
     for (std::size_t b = a + 1; b < req.normal_stresses.size(); ++b)
-      if (kpa_label(req.normal_stresses[a]) == kpa_label(req.normal_stresses[b]))
-        throw std::invalid_argument("normal stresses " + kpa_label(req.normal_stresses[a]) +
+      if (stress_label(req.normal_stresses[a]) == stress_label(req.normal_stresses[b]))
+        throw std::invalid_argument("normal stresses " + stress_label(req.normal_stresses[a]) +
                                     " appear twice: each test needs its own directory");
   const fs::path checkpoints = req.directory / "checkpoint";
   if (req.resume) {
@@ -274,7 +294,7 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
   std::vector<std::string> curve_files;
   for (std::size_t k = 0; k < req.normal_stresses.size(); ++k) {
     const double stress = req.normal_stresses[k];
-    const std::string label = kpa_label(stress);
+    const std::string label = stress_label(stress);
     line.set_prefix("test " + std::to_string(k + 1) + "/" + std::to_string(req.normal_stresses.size()) + " " +
                     label + ": ");
     const fs::path done_file = checkpoints / ("test_" + label + ".done");

@@ -56,6 +56,16 @@ SeriesEstimate estimate_series(const DirectShearSpec& spec, const std::vector<do
 // MemAvailable of /proc/meminfo (bytes); 0 where it cannot be read.
 double available_memory_bytes();
 
+// The label of a test of normal stress `stress_pa` in file names: "200kPa".
+std::string stress_label(double stress_pa);
+
+// The reductions of a completed series in `directory`, read bit for bit from its checkpoint/test_*.done
+// markers in the order of `normal_stresses`. A test without one (not run, or a smoke test cut short by
+// shear.max_steps) is left out and counted in `missing`.
+std::vector<ShearResult> read_series_results(const std::filesystem::path& directory,
+                                             const std::vector<double>& normal_stresses,
+                                             std::size_t& missing);
+
 // Runs the series, printing the plan, the stages and the table to `log`. Throws std::runtime_error
 // (run-time failure) or std::invalid_argument (unusable request, e.g. the directory exists).
 SeriesOutcome run_series(const SeriesRequest& request, std::ostream& log);

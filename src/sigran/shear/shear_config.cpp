@@ -19,7 +19,8 @@ namespace {
 // ---- schema ----
 constexpr std::string_view kRootKeys[] = {"test",   "box",           "grain", "wall",  "contact",
                                           "sample", "consolidation", "shear", "micro", "output"};
-constexpr std::string_view kTestKeys[] = {"kind", "description", "normal_stresses", "threads"};
+constexpr std::string_view kTestKeys[] = {"kind",    "description", "normal_stresses",
+                                          "threads", "replicates",  "jobs"};
 constexpr std::string_view kBoxKeys[] = {"length", "width", "lower_height", "periodic_width",
                                          "wall_thickness"};
 constexpr std::string_view kMaterialKeys[] = {"youngs_modulus", "shear_modulus", "poisson_ratio", "density"};
@@ -123,6 +124,13 @@ void read_test(const TableReader& top, ShearSeriesConfig& c) {
   const auto threads = t.get<std::int64_t>("threads", 0);
   t.require("threads", threads >= 0 && threads <= 4096, "must be 0 (OpenMP default) or a thread count");
   c.threads = static_cast<int>(threads);
+  const auto replicates = t.get<std::int64_t>("replicates", 1);
+  t.require("replicates", replicates >= 1 && replicates <= 1000,
+            "must be a number of samples from 1 (one series) to 1000");
+  c.replicates = static_cast<int>(replicates);
+  const auto jobs = t.get<std::int64_t>("jobs", 0);
+  t.require("jobs", jobs >= 0 && jobs <= 256, "must be 0 (one per core) or a number of processes up to 256");
+  c.jobs = static_cast<int>(jobs);
 }
 
 void read_box(const TableReader& t, DirectShearSpec& s) {

@@ -27,6 +27,8 @@ struct ShearSeriesConfig {
   std::vector<double> normal_stresses;  // Pa, in the order given
   std::string output_directory;         // "runs/<stem>" unless given
   int threads = 0;                      // 0: OpenMP's default
+  int replicates = 1;                   // samples from seeds seed, seed + 1, ...: one series each
+  int jobs = 0;                         // replicate processes at a time; 0: one per core
   std::string description;              // free text: the scalings used, written into the results
 };
 

@@ -1,0 +1,45 @@
+// Replicates of a direct shear series: the same configuration with samples from N seeds, each series run
+// by a child process of the sigran program (one per core at a time, each on one thread), then their
+// Table 3 numbers reduced to mean and spread (src/sigran/analysis/replicate_statistics.hpp).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "sigran/analysis/replicate_statistics.hpp"
+
+namespace sigran {
+
+struct ReplicateRequest {
+  std::filesystem::path program;        // the sigran executable that runs each replicate
+  std::filesystem::path directory;      // the replicates' run directory
+  std::string resolved_config;          // written as config.toml; every child reads it
+  std::vector<double> normal_stresses;  // Pa
+  std::uint64_t first_seed = 1;         // replicate k (1-based) uses first_seed + k - 1
+  int replicates = 1;
+  int jobs = 1;  // child processes at a time
+  int threads_per_job = 1;
+  double checkpoint_minutes = 10.0;
+  bool force = false, resume = false, quiet = false;
+  std::string plot_script;               // "" = no figures
+  std::function<bool()> stop_requested;  // polled while the children run: true stops them (checkpointed)
+};
+
+struct ReplicateOutcome {
+  ReplicateSummary summary;
+  bool table = false;  // every replicate ran its tests to the end (no smoke-test truncation)
+  double wall_seconds = 0.0;
+};
+
+// Runs (or, with resume, continues) the replicates into directory/replicate_<k>/ (each a complete series
+// run directory that `sigran resume` also continues on its own; its output in replicate_<k>.log), then
+// writes table3.md, table3.csv and replicates.json (mean, sd, every replicate), summary.json and
+// envelopes.csv (every replicate's tests, for the figures) and the figures. Throws std::invalid_argument
+// for an unusable request, Interrupted when stopped, std::runtime_error when a replicate fails.
+ReplicateOutcome run_replicates(const ReplicateRequest& request, std::ostream& log);
+
+}  // namespace sigran
