@@ -25,6 +25,7 @@
 #include "sigran/shear/replicates.hpp"
 #include "sigran/shear/series.hpp"
 #include "sigran/shear/shear_config.hpp"
+#include "sigran/shear/study.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -193,6 +194,63 @@ int shear_replicates(const std::string& file, const sigran::ShearSeriesConfig& c
   return 0;
 }
 
+// `sigran study FILE` (or `sigran resume DIR` of a study): one-at-a-time sweeps, each point's replicates
+// run by child processes of this program (src/sigran/shear/study.hpp).
+int study(const std::string& file, const std::string& out_dir, bool force, int threads, int jobs, bool quiet,
+          bool dry_run, const std::string& program, bool resume, double checkpoint_minutes) {
+  sigran::StudyRequest req;
+  try {
+    req.study = sigran::load_study(file);
+  } catch (const sigran::ConfigError& e) {
+    error_line(e.what());
+    return 2;
+  }
+  std::error_code ec;
+  req.program = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) req.program = std::filesystem::absolute(program);
+  req.directory =
+      out_dir.empty() ? std::filesystem::path(req.study.directory) : std::filesystem::path(out_dir);
+  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  req.threads_per_job = threads > 0 ? threads : 1;
+  const int wanted_jobs = jobs >= 0 ? jobs : req.study.jobs;
+  req.jobs = wanted_jobs > 0 ? wanted_jobs : std::max(1, cores / req.threads_per_job);
+  req.checkpoint_minutes = checkpoint_minutes;
+  req.force = force;
+  req.resume = resume;
+  req.quiet = quiet;
+  req.series_plot_script = find_plot_script(program);
+  if (!req.series_plot_script.empty())
+    req.plot_script =
+        (std::filesystem::path(req.series_plot_script).parent_path() / "plot_study.py").string();
+  req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  try {
+    fmt::print(stderr,
+               "sigran: study {}: {} points of {} replicates each, {} at a time on {} thread{} each -> {}\n",
+               req.study.name, req.study.points.size(), req.study.replicates,
+               std::min(req.jobs, req.study.replicates), req.threads_per_job,
+               req.threads_per_job == 1 ? "" : "s", req.directory.string());
+    if (dry_run) {
+      for (const sigran::StudyPoint& p : req.study.points)
+        fmt::print(stderr, "sigran:   {} = {} -> {}\n", p.key, p.value, (req.directory / p.label).string());
+      return 0;
+    }
+    (void)sigran::run_study(req, std::cout);
+  } catch (const sigran::Interrupted& e) {
+    fmt::print(stderr, "sigran: {}; continue with: sigran resume {}\n", e.what(), req.directory.string());
+    const int signal = g_stop_signal.load();
+    return 128 + (signal != 0 ? signal : SIGINT);
+  } catch (const std::invalid_argument& e) {
+    error_line(e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    error_line(e.what());
+    return 1;
+  }
+  return 0;
+}
+
 // `sigran shear FILE` (or `sigran resume DIR`, which reads DIR/config.toml): a direct shear series
 // (src/sigran/shear/series.hpp) into a run directory.
 int shear(const std::string& file, std::vector<std::string> overrides, const std::string& out_dir, bool force,
@@ -307,6 +365,21 @@ int main(int argc, char** argv) {
                         "wall-clock minutes between checkpoints of a test in progress (default 10)")
       ->check(CLI::PositiveNumber);
 
+  CLI::App* study_cmd =
+      app.add_subcommand("study", "run one-at-a-time sweeps of configuration keys, with replicates");
+  study_cmd->add_option("FILE", file, "study file (TOML with a [study] table; see examples/README.md)")
+      ->required();
+  study_cmd->add_option("--out", out_dir, "run directory (default: study.directory, else runs/<file name>)");
+  study_cmd->add_flag("--force", force, "write into a run directory that already holds files");
+  study_cmd->add_option("--threads", threads, "threads of each replicate process (default 1)")
+      ->check(CLI::Range(0, 4096));
+  study_cmd->add_option("--jobs", jobs, "replicate processes at a time (0: one per core)")
+      ->check(CLI::Range(0, 256));
+  study_cmd->add_flag("--quiet,-q", quiet, "no progress lines on stderr");
+  study_cmd->add_flag("--dry-run", dry_run, "check the study and every point's configuration, run nothing");
+  study_cmd->add_option("--checkpoint-minutes", checkpoint_minutes, "wall-clock minutes between checkpoints")
+      ->check(CLI::PositiveNumber);
+
   CLI::App* resume_cmd =
       app.add_subcommand("resume", "continue a stopped direct shear series from its last checkpoint");
   std::string resume_dir;
@@ -339,7 +412,13 @@ int main(int argc, char** argv) {
       if (jobs >= 0) sets.push_back("test.jobs=" + std::to_string(jobs));
       return shear(file, sets, out_dir, force, threads, quiet, dry_run, argv[0], false, checkpoint_minutes);
     }
+    if (*study_cmd)
+      return study(file, out_dir, force, threads, jobs, quiet, dry_run, argv[0], false, checkpoint_minutes);
     if (*resume_cmd) {
+      const std::filesystem::path study_file = std::filesystem::path(resume_dir) / "study.toml";
+      if (std::filesystem::exists(study_file))
+        return study(study_file.string(), resume_dir, false, threads, -1, quiet, false, argv[0], true,
+                     checkpoint_minutes);
       const std::filesystem::path config = std::filesystem::path(resume_dir) / "config.toml";
       if (!std::filesystem::exists(config)) {
         error_line(config.string() + ": missing: " + resume_dir + " is not a direct shear run directory");

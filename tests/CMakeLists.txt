@@ -79,7 +79,13 @@ endif()
 # override is refused with the one-line error and exit status 2.
 add_test(NAME cli.shear_dry_run
          COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--dry-run"
+                 -DEXPECT=0 "-DSTDERR_REGEX=6 replicates of a direct shear series [(][0-9]+ particles each[)]" ${SIGRAN_CLI_SCRIPT})
+add_test(NAME cli.shear_dry_run_one_series
+         COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--replicates;1;--dry-run"
                  -DEXPECT=0 "-DSTDERR_REGEX=direct shear series at 50, 200, 400 kPa; [0-9]+ particles" ${SIGRAN_CLI_SCRIPT})
+add_test(NAME cli.study_example_dry_run
+         COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=study;${PROJECT_SOURCE_DIR}/examples/study_rate.toml;--dry-run"
+                 -DEXPECT=0 "-DSTDERR_REGEX=study study_rate: 3 points of 3 replicates each" ${SIGRAN_CLI_SCRIPT})
 add_test(NAME cli.shear_bad_override_exits_2
          COMMAND ${SIGRAN_CLI_CHECK}
                  "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--set;box.length=-1;--dry-run"
@@ -91,12 +97,12 @@ add_test(NAME cli.shear_bad_override_exits_2
 # and the series says so (a negative damping book) rather than reporting its numbers silently.
 add_test(NAME cli.shear_unstable_explicit_damping_warns
          COMMAND ${SIGRAN_CLI_CHECK}
-                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.displacement=5e-4;--set;micro.enabled=false;--set;contact.damping_integration=explicit;--set;test.normal_stresses=[400e3]"
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.displacement=5e-4;--set;micro.enabled=false;--set;contact.damping_integration=explicit;--set;test.normal_stresses=[400e3]"
                  -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_unstable_explicit
                  "-DSTDOUT_REGEX=warning: 400kPa: the damping book is negative" ${SIGRAN_CLI_SCRIPT})
 add_test(NAME cli.shear_smoke_max_steps
          COMMAND ${SIGRAN_CLI_CHECK}
-                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.max_steps=50;--set;test.normal_stresses=[100e3]"
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.max_steps=50;--set;test.normal_stresses=[100e3]"
                  -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_smoke
                  -DCHECK_FILE=test_100kPa/result.json -DMIN_LINES=5 "-DSTDOUT_REGEX=stopped after 50 shearing steps"
                  ${SIGRAN_CLI_SCRIPT})
@@ -105,7 +111,7 @@ set_tests_properties(cli.shear_smoke_max_steps PROPERTIES ENVIRONMENT "OMP_NUM_T
 # history of the one window is in consolidation.csv.
 add_test(NAME cli.shear_smoke_consolidation_cut_short
          COMMAND ${SIGRAN_CLI_CHECK}
-                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.max_steps=50;--set;consolidation.max_steps=2000;--set;test.normal_stresses=[100e3]"
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.max_steps=50;--set;consolidation.max_steps=2000;--set;test.normal_stresses=[100e3]"
                  -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_smoke_cut_short
                  -DCHECK_FILE=test_100kPa/consolidation.csv -DMIN_LINES=2
                  "-DSTDOUT_REGEX=consolidation cut short \\(consolidation.max_steps\\)"
@@ -134,7 +140,7 @@ endif()
 set(SIGRAN_MICRO_RUN ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_micro)
 add_test(NAME cli.shear_micro_small_run
          COMMAND ${SIGRAN_CLI_CHECK}
-                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.displacement=1.5e-3;--set;test.normal_stresses=[100e3]"
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.displacement=1.5e-3;--set;test.normal_stresses=[100e3]"
                  -DEXPECT=0 -DOUT=${SIGRAN_MICRO_RUN} -DCHECK_FILE=test_100kPa/micro/band.csv -DMIN_LINES=7
                  "-DSTDOUT_REGEX=micro-scale states in" ${SIGRAN_CLI_SCRIPT})
 set_tests_properties(cli.shear_micro_small_run PROPERTIES FIXTURES_SETUP micro_run ENVIRONMENT "OMP_NUM_THREADS=1")
@@ -161,6 +167,15 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_replicates.py $<TARGET_FILE:sigran_cli>
                    ${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/replicates)
   set_tests_properties(cli.shear_replicates_statistics_and_resume PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+endif()
+
+# A study through the program: a sweep of two points on a tiny sample with 2 replicates each, its table
+# against each point's own statistics, and two bad sweeps refused before anything runs.
+if(EXISTS ${SIGRAN_PLOT_PYTHON})
+  add_test(NAME cli.study_two_points
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_study.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/study)
+  set_tests_properties(cli.study_two_points PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()
 
 # A series far larger than any machine's memory (1e8 beads: about 4 TB) is refused before it starts.

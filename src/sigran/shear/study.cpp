@@ -1,0 +1,246 @@
+// Study runner (see study.hpp): the study file, its points' configurations, the replicates of each
+// point, and the table and figures over all of them.
+#include "sigran/shear/study.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <ostream>
+#include <set>
+#include <sstream>
+
+#include "sigran/io/atomic_file.hpp"
+#include "sigran/io/progress.hpp"
+#include "sigran/io/scenario.hpp"
+#include "sigran/io/toml_reader.hpp"
+#include "sigran/shear/replicates.hpp"
+#include "sigran/shear/shear_config.hpp"
+
+namespace sigran {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::string_view kStudyKeys[] = {"base", "replicates", "jobs", "set", "directory", "sweep"};
+constexpr std::string_view kSweepKeys[] = {"key", "values"};
+constexpr std::string_view kRootKeys[] = {"study"};
+// Keys that a point cannot sweep: the study sets them itself.
+constexpr std::string_view kReservedKeys[] = {"test.replicates", "test.jobs", "output.directory"};
+
+std::string toml_text(const toml::node& n) {
+  std::ostringstream os;
+  n.visit([&](const auto& v) { os << v; });
+  return os.str();
+}
+
+std::string safe_label(std::string s) {
+  for (char& c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '+' || c == '=' ||
+          c == '_'))
+      c = '_';
+  return s;
+}
+
+std::string quoted(const std::string& s) {
+  std::ostringstream os;
+  os << toml::value<std::string>(s);
+  return os.str();
+}
+
+// The study as its run directory keeps it: self-contained, the base configuration beside it.
+std::string run_directory_study(const StudyConfig& c) {
+  std::ostringstream os;
+  os << "# The study " << c.name << " as run (sigran study); its base configuration is base.toml beside it.\n"
+     << "[study]\nbase = \"base.toml\"\nreplicates = " << c.replicates << "\njobs = " << c.jobs
+     << "\nset = [";
+  for (std::size_t k = 0; k < c.common_overrides.size(); ++k)
+    os << (k ? ", " : "") << quoted(c.common_overrides[k]);
+  os << "]\ndirectory = " << quoted(c.directory) << '\n';
+  for (const StudySweep& sw : c.sweeps) {
+    os << "\n[[study.sweep]]\nkey = " << quoted(sw.key) << "\nvalues = [";
+    for (std::size_t k = 0; k < sw.values.size(); ++k) os << (k ? ", " : "") << sw.values[k];
+    os << "]\n";
+  }
+  return os.str();
+}
+
+}  // namespace
+
+StudyConfig load_study(const std::string& path) {
+  StudyConfig c;
+  c.file = path;
+  c.name = fs::path(path).stem().string();
+  const toml::table root = parse_toml(read_text_file(path, "study"), path);
+  const TableReader top(root, "", path, kRootKeys);
+  const TableReader t = top.table("study", kStudyKeys);
+  const std::string base = t.get<std::string>("base");
+  c.base = (fs::path(path).parent_path() / base).lexically_normal().string();
+  t.require("base", fs::exists(c.base), "no such configuration file: " + c.base);
+  const auto replicates = t.get<std::int64_t>("replicates", 3);
+  t.require("replicates", replicates >= 1 && replicates <= 1000,
+            "must be a number of samples from 1 to 1000");
+  c.replicates = static_cast<int>(replicates);
+  const auto jobs = t.get<std::int64_t>("jobs", 0);
+  t.require("jobs", jobs >= 0 && jobs <= 256, "must be 0 (one per core) or a number of processes up to 256");
+  c.jobs = static_cast<int>(jobs);
+  c.common_overrides = t.get<std::vector<std::string>>("set", {});
+  c.directory = t.get<std::string>("directory", "runs/" + c.name);
+  t.require("directory", !c.directory.empty(), "must not be empty");
+  const std::vector<TableReader> sweeps = t.tables("sweep", kSweepKeys);
+  t.require("sweep", !sweeps.empty(), "needs at least one [[study.sweep]] with a key and its values");
+  std::set<std::string> labels;
+  for (std::size_t i = 0; i < sweeps.size(); ++i) {
+    const TableReader& s = sweeps[i];
+    StudySweep sw;
+    sw.key = s.get<std::string>("key");
+    s.require("key",
+              sw.key.find('.') != std::string::npos && sw.key.find_first_of("=\n") == std::string::npos,
+              "must name a configuration key as section.key (for example shear.inertial_number)");
+    for (std::string_view reserved : kReservedKeys)
+      s.require("key", sw.key != reserved,
+                "is set by the study itself (study.replicates, study.jobs, the directories)");
+    const toml::array* values = s.raw()["values"].as_array();
+    s.require("values", values != nullptr && !values->empty(),
+              "must be a non-empty array of the key's values");
+    for (const toml::node& v : *values) sw.values.push_back(toml_text(v));
+    for (const std::string& value : sw.values) {
+      StudyPoint p;
+      p.sweep = i;
+      p.key = sw.key;
+      p.value = value;
+      p.label = safe_label(sw.key + "=" + value);
+      s.require("values", labels.insert(p.label).second, "value " + value + " appears twice for " + sw.key);
+      std::vector<std::string> overrides = c.common_overrides;
+      overrides.push_back(sw.key + "=" + value);
+      overrides.push_back("test.replicates=" + std::to_string(c.replicates));
+      ShearSeriesConfig point;
+      try {
+        point = load_shear_config(c.base, overrides);
+      } catch (const ConfigError& e) {
+        s.fail("values", "the point " + sw.key + " = " + value + " is refused: " + e.what());
+      }
+      p.resolved_config = format_toml(point.resolved, shear_config_schema());
+      p.normal_stresses = point.normal_stresses;
+      p.first_seed = point.spec.seed;
+      p.threads = point.threads;
+      c.points.push_back(std::move(p));
+    }
+    c.sweeps.push_back(std::move(sw));
+  }
+  return c;
+}
+
+std::vector<StudyPointResult> run_study(const StudyRequest& req, std::ostream& log) {
+  const fs::path checkpoints = req.directory / "checkpoint";
+  if (req.resume) {
+    if (!fs::is_directory(checkpoints))
+      throw std::invalid_argument("run directory " + req.directory.string() +
+                                  " has no checkpoint/ directory: nothing to resume");
+  } else if (fs::exists(req.directory) && !fs::is_empty(req.directory) && !req.force) {
+    throw std::invalid_argument(
+        "run directory " + req.directory.string() +
+        " exists and is not empty; choose another with --out, or --force (or sigran resume " +
+        req.directory.string() + " to continue it)");
+  }
+  if (!req.resume)
+    for (const StudyPoint& p : req.study.points) fs::remove_all(req.directory / p.label);
+  fs::create_directories(checkpoints);
+  if (!req.resume) {
+    write_atomically(req.directory / "base.toml", {read_text_file(req.study.base, "configuration")});
+    write_atomically(req.directory / "study.toml", {run_directory_study(req.study)});
+  }
+  std::vector<StudyPointResult> results;
+  for (std::size_t k = 0; k < req.study.points.size(); ++k) {
+    const StudyPoint& p = req.study.points[k];
+    log << fmt::format("point {}/{}: {} = {} ({} replicates)\n", k + 1, req.study.points.size(), p.key,
+                       p.value, req.study.replicates)
+        << std::flush;
+    ReplicateRequest r;
+    r.program = req.program;
+    r.directory = req.directory / p.label;
+    r.resolved_config = p.resolved_config;
+    r.normal_stresses = p.normal_stresses;
+    r.first_seed = p.first_seed;
+    r.replicates = req.study.replicates;
+    r.jobs = std::min(req.jobs, req.study.replicates);
+    r.threads_per_job = req.threads_per_job;
+    r.checkpoint_minutes = req.checkpoint_minutes;
+    r.resume = fs::is_directory(r.directory / "checkpoint");  // a point begun before a stop
+    r.force = !r.resume;
+    r.quiet = true;
+    r.plot_script = req.series_plot_script;
+    r.stop_requested = req.stop_requested;
+    std::ostringstream point_log;
+    const ReplicateOutcome out = run_replicates(r, point_log);
+    write_atomically(req.directory / (p.label + ".log"), {point_log.str()});
+    if (!out.table)
+      throw std::runtime_error("point " + p.label +
+                               ": a test was cut short (shear.max_steps): no statistics");
+    results.push_back({p, out.summary});
+    for (const ReplicateRow& row : out.summary.rows)
+      log << fmt::format(
+                 "  {:g} kPa: tau/sigma {:.3f} ± {:.3f}, phi'_max {:.2f} ± {:.2f}, psi_max {:.2f} ± {:.2f}, "
+                 "phi'_cv {:.2f} ± {:.2f}\n",
+                 row.normal_stress_pa / 1e3, row.ratio.mean, row.ratio.sd, row.phi_max_deg.mean,
+                 row.phi_max_deg.sd, row.psi_max_deg.mean, row.psi_max_deg.sd, row.phi_cv_deg.mean,
+                 row.phi_cv_deg.sd)
+          << std::flush;
+  }
+  write_atomically(req.directory / "study.csv", {study_csv(results)});
+  write_atomically(req.directory / "study.md", {study_markdown(results, req.study.name)});
+  if (!req.plot_script.empty()) {
+    const std::string cmd = "/usr/bin/python3 '" + req.plot_script + "' '" + req.directory.string() + "'";
+    log << (std::system(cmd.c_str()) == 0 ? "figures: study_<key>.png, one per sweep\n"
+                                          : "figures not made (needs Debian's python3-matplotlib)\n");
+  }
+  return results;
+}
+
+std::string study_csv(const std::vector<StudyPointResult>& results) {
+  std::ostringstream os;
+  os << "sweep,key,value,normal_stress_kpa,replicates";
+  for (const char* q : {"ratio", "phi_max_deg", "psi_max_deg", "phi_cv_deg", "phi_cv_taylor_deg"})
+    os << ',' << q << "_mean," << q << "_sd";
+  os << ",at_constant_volume\n";
+  for (const StudyPointResult& r : results)
+    for (const ReplicateRow& row : r.summary.rows) {
+      // A string value is quoted in TOML; CSV gets it unquoted (no commas are allowed in labels anyway).
+      std::string value = r.point.value;
+      value.erase(std::remove(value.begin(), value.end(), '"'), value.end());
+      std::replace(value.begin(), value.end(), ',', ';');
+      os << fmt::format("{},{},{},{:g},{}", r.point.sweep + 1, r.point.key, value, row.normal_stress_pa / 1e3,
+                        row.ratio.n);
+      for (const Spread* s :
+           {&row.ratio, &row.phi_max_deg, &row.psi_max_deg, &row.phi_cv_deg, &row.phi_cv_taylor_deg})
+        os << fmt::format(",{:.10g},{:.10g}", s->mean, s->sd);
+      os << ',' << row.at_constant_volume << '\n';
+    }
+  return os.str();
+}
+
+std::string study_markdown(const std::vector<StudyPointResult>& results, const std::string& title) {
+  std::ostringstream md;
+  md << "# Study " << title
+     << "\n\nEvery number is the mean ± standard deviation over the point's replicates.\n";
+  std::size_t sweep = static_cast<std::size_t>(-1);
+  for (const StudyPointResult& r : results) {
+    if (r.point.sweep != sweep) {
+      sweep = r.point.sweep;
+      md << "\n## " << r.point.key << "\n\n| " << r.point.key
+         << " | σ_n | n | τ_max/σ_n | φ'_max (deg) | ψ_max (deg) | φ'_cv (deg) | at constant volume |\n"
+            "|---|---|---|---|---|---|---|---|\n";
+    }
+    for (const ReplicateRow& row : r.summary.rows)
+      md << fmt::format(
+          "| {} | {:g} kPa | {} | {:.3f} ± {:.3f} | {:.2f} ± {:.2f} | {:.2f} ± {:.2f} | {:.2f} ± {:.2f} | "
+          "{} of {} |\n",
+          r.point.value, row.normal_stress_pa / 1e3, row.ratio.n, row.ratio.mean, row.ratio.sd,
+          row.phi_max_deg.mean, row.phi_max_deg.sd, row.psi_max_deg.mean, row.psi_max_deg.sd,
+          row.phi_cv_deg.mean, row.phi_cv_deg.sd, row.at_constant_volume, row.replicates.size());
+  }
+  return md.str();
+}
+
+}  // namespace sigran
