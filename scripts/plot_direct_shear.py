@@ -11,8 +11,8 @@ and at least the columns shear_displacement_m, stress_ratio and vertical_displac
 other columns are ignored). Writes into DIR (default SERIES_DIR):
 
 - figure2_stress_ratio_dilation.png: stress ratio and vertical displacement of the platen against shear
-  displacement, one curve per test, the peak (state C) marked on both panels and the lowest platen
-  position (state A) on the lower one; replicates (several tests at one normal stress, from different
+  displacement, one curve per test, the peak (state C) marked on both panels and state A (the end of
+  contraction, or the onset of dilation of a sample that does not contract) on the lower one; replicates (several tests at one normal stress, from different
   seeds) share their stress's colour, thinner, so that their spread shows as the width of the bundle;
 - figure3_failure_envelope.png: tau_peak against sigma_n, our tests with our Mohr-Coulomb envelopes (with
   a cohesion and through the origin) and the paper's Table 3 points, experiment and DEM.
@@ -108,7 +108,7 @@ def figure2(series_dir, tests, out_path):
         ia = state_index(test, "A", x)
         if ia is not None:
             bottom.plot(x[ia], z[ia], "v", mfc="none", mec=colour, ms=ms, zorder=5,
-                        label="A (lowest platen)" if k == 0 else None)
+                        label="A (end of contraction, or onset of dilation)" if k == 0 else None)
     top.set_ylabel(r"stress ratio $\tau / \sigma_n$")
     top.set_ylim(bottom=0.0)
     top.grid(alpha=0.3)

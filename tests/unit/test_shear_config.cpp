@@ -97,11 +97,12 @@ TEST(ShearConfig, QuickExampleIsTheScaledDefault) {
   EXPECT_DOUBLE_EQ(s.deposition_friction, 0.05);
   EXPECT_DOUBLE_EQ(s.sliding_friction, 0.2);
   EXPECT_DOUBLE_EQ(s.wall.youngs_modulus, 2e11);
-  EXPECT_DOUBLE_EQ(s.shear_displacement, 6e-3);
+  EXPECT_DOUBLE_EQ(s.shear_displacement, 10e-3);
+  EXPECT_EQ(c.replicates, 6);
   EXPECT_DOUBLE_EQ(s.inertial_number, 1e-3);
   EXPECT_DOUBLE_EQ(s.record_interval, 2e-5);
   EXPECT_EQ(s.servo, ServoKind::Stiffness);
-  for (const char* scaling : {"periodic slice", "size_scale 2.0", "E 5e8", "E 5e6", "friction 0.05", "6 mm",
+  for (const char* scaling : {"periodic slice", "size_scale 2.0", "E 5e8", "E 5e6", "friction 0.05", "10 mm",
                               "inertial number 1e-3", "stiffness servo"})
     EXPECT_NE(c.description.find(scaling), std::string::npos) << scaling << " not in: " << c.description;
 }
