@@ -29,7 +29,13 @@ constexpr std::string_view kRootKeys[] = {"study"};
 // Keys that a point cannot sweep: the study sets them itself.
 constexpr std::string_view kReservedKeys[] = {"test.replicates", "test.jobs", "output.directory"};
 
+// A value as TOML text, numbers in their shortest round-trip form (5e-4, not 0.00050000000000000001).
 std::string toml_text(const toml::node& n) {
+  if (const auto* d = n.as_floating_point()) {
+    std::string text = fmt::format("{}", d->get());
+    if (text.find_first_of(".eEn") == std::string::npos) text += ".0";  // stays a float in TOML
+    return text;
+  }
   std::ostringstream os;
   n.visit([&](const auto& v) { os << v; });
   return os.str();
