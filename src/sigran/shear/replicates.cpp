@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 struct Child {
-  int replicate = 0;  // 1-based
+  std::size_t job = 0;  // index into the pending jobs
   pid_t pid = -1;
   Clock::time_point start;
 };
@@ -70,7 +70,7 @@ std::string exit_text(int status) {
 
 }  // namespace
 
-ReplicateOutcome run_replicates(const ReplicateRequest& req, std::ostream& log) {
+std::vector<ReplicateJob> prepare_replicates(const ReplicateRequest& req, std::ostream& log) {
   if (req.replicates < 1) throw std::invalid_argument("replicates must be at least 1");
   const fs::path checkpoints = req.directory / "checkpoint";
   if (req.resume) {
@@ -91,48 +91,29 @@ ReplicateOutcome run_replicates(const ReplicateRequest& req, std::ostream& log) 
   }
   fs::create_directories(checkpoints);
   if (!req.resume) write_atomically(req.directory / "config.toml", {req.resolved_config});
-  const auto t0 = Clock::now();
-
-  // Children in replicate order; `jobs` of them at a time.
-  std::vector<int> pending;
+  std::vector<ReplicateJob> jobs;
   for (int k = 1; k <= req.replicates; ++k) {
-    if (req.resume && fs::exists(checkpoints / fmt::format("replicate_{}.done", k))) {
-      log << fmt::format("replicate {}/{}: complete before the stop\n", k, req.replicates);
+    ReplicateJob j;
+    j.name = fmt::format("{} replicate {}/{}", req.directory.string(), k, req.replicates);
+    j.done_marker = checkpoints / fmt::format("replicate_{}.done", k);
+    j.log_file = req.directory / fmt::format("replicate_{}.log", k);
+    j.seed = req.first_seed + static_cast<std::uint64_t>(k - 1);
+    if (req.resume && fs::exists(j.done_marker)) {
+      log << j.name << ": complete before the stop\n";
       continue;
     }
-    pending.push_back(k);
-  }
-  log << fmt::format(
-             "{} replicate{} to run, {} at a time on {} thread{} each; their output in "
-             "{}/replicate_<k>.log\n",
-             pending.size(), pending.size() == 1 ? "" : "s", std::min<std::size_t>(pending.size(), req.jobs),
-             req.threads_per_job, req.threads_per_job == 1 ? "" : "s", req.directory.string())
-      << std::flush;
-  std::vector<Child> running;
-  std::vector<std::string> failures;
-  std::size_t next = 0, finished = 0;
-  bool stopping = false;
-  auto last_report = Clock::now();
-  while (next < pending.size() || !running.empty()) {
-    if (!stopping && req.stop_requested && req.stop_requested()) {
-      stopping = true;
-      for (const Child& c : running) ::kill(c.pid, SIGTERM);
-    }
-    while (!stopping && next < pending.size() && running.size() < static_cast<std::size_t>(req.jobs)) {
-      const int k = pending[next++];
-      const fs::path dir = req.directory / fmt::format("replicate_{}", k);
-      const std::string threads = std::to_string(req.threads_per_job);
-      const std::string minutes = fmt::format("{}", req.checkpoint_minutes);
-      std::vector<std::string> args;
-      if (fs::is_directory(dir / "checkpoint") && fs::exists(dir / "config.toml")) {
-        args = {"resume", dir.string(), "--threads", threads, "--quiet", "--checkpoint-minutes", minutes};
-      } else {
-        args = {"shear",
+    const fs::path dir = req.directory / fmt::format("replicate_{}", k);
+    const std::string threads = std::to_string(req.threads_per_job);
+    const std::string minutes = fmt::format("{}", req.checkpoint_minutes);
+    if (fs::is_directory(dir / "checkpoint") && fs::exists(dir / "config.toml")) {
+      j.args = {"resume", dir.string(), "--threads", threads, "--quiet", "--checkpoint-minutes", minutes};
+    } else {
+      j.args = {"shear",
                 (req.directory / "config.toml").string(),
                 "--set",
                 "test.replicates=1",
                 "--set",
-                fmt::format("sample.seed={}", req.first_seed + static_cast<std::uint64_t>(k - 1)),
+                fmt::format("sample.seed={}", j.seed),
                 "--out",
                 dir.string(),
                 "--threads",
@@ -141,14 +122,37 @@ ReplicateOutcome run_replicates(const ReplicateRequest& req, std::ostream& log) 
                 "--force",
                 "--checkpoint-minutes",
                 minutes};
-      }
+    }
+    jobs.push_back(std::move(j));
+  }
+  return jobs;
+}
+
+void run_replicate_jobs(const fs::path& program, const std::vector<ReplicateJob>& pending, int max_jobs,
+                        const std::function<bool()>& stop_requested, bool quiet, std::ostream& log) {
+  const auto t0 = Clock::now();
+  log << fmt::format("{} replicate{} to run, {} at a time\n", pending.size(), pending.size() == 1 ? "" : "s",
+                     std::min<std::size_t>(pending.size(), static_cast<std::size_t>(std::max(1, max_jobs))))
+      << std::flush;
+  std::vector<Child> running;
+  std::vector<std::string> failures;
+  std::size_t next = 0, finished = 0;
+  bool stopping = false;
+  auto last_report = Clock::now();
+  while (next < pending.size() || !running.empty()) {
+    if (!stopping && stop_requested && stop_requested()) {
+      stopping = true;
+      for (const Child& c : running) ::kill(c.pid, SIGTERM);
+    }
+    while (!stopping && next < pending.size() &&
+           running.size() < static_cast<std::size_t>(std::max(1, max_jobs))) {
+      const ReplicateJob& j = pending[next];
       Child c;
-      c.replicate = k;
+      c.job = next++;
       c.start = Clock::now();
-      c.pid = spawn(req.program, args, req.directory / fmt::format("replicate_{}.log", k));
-      log << fmt::format("replicate {}/{}: {} (seed {})\n", k, req.replicates,
-                         args.front() == "resume" ? "resumed" : "started",
-                         req.first_seed + static_cast<std::uint64_t>(k - 1))
+      c.pid = spawn(program, j.args, j.log_file);
+      log << fmt::format("{}: {} (seed {})\n", j.name, j.args.front() == "resume" ? "resumed" : "started",
+                         j.seed)
           << std::flush;
       running.push_back(c);
     }
@@ -158,24 +162,24 @@ ReplicateOutcome run_replicates(const ReplicateRequest& req, std::ostream& log) 
       const pid_t r = ::waitpid(running[i].pid, &status, WNOHANG);
       if (r == 0 || (r < 0 && errno == EINTR)) continue;
       const Child c = running[i];
+      const ReplicateJob& j = pending[c.job];
       running.erase(running.begin() + static_cast<std::ptrdiff_t>(i--));
       reaped = true;
       const double seconds = std::chrono::duration<double>(Clock::now() - c.start).count();
       if (r > 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-        write_atomically(checkpoints / fmt::format("replicate_{}.done", c.replicate), {"complete\n"});
+        write_atomically(j.done_marker, {"complete\n"});
         ++finished;
-        log << fmt::format("replicate {}/{}: done in {} ({} of {} to run)\n", c.replicate, req.replicates,
-                           format_duration(seconds), finished, pending.size())
+        log << fmt::format("{}: done in {} ({} of {} to run)\n", j.name, format_duration(seconds), finished,
+                           pending.size())
             << std::flush;
       } else if (!stopping) {
-        failures.push_back(fmt::format("replicate {} failed ({}; see {}/replicate_{}.log)", c.replicate,
-                                       r > 0 ? exit_text(status) : std::string("lost"),
-                                       req.directory.string(), c.replicate));
+        failures.push_back(fmt::format("{} failed ({}; see {})", j.name,
+                                       r > 0 ? exit_text(status) : std::string("lost"), j.log_file.string()));
         log << failures.back() << '\n' << std::flush;
       }
     }
     if (!reaped) std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    if (!req.quiet && Clock::now() - last_report > std::chrono::minutes(5) && !running.empty()) {
+    if (!quiet && Clock::now() - last_report > std::chrono::minutes(5) && !running.empty()) {
       last_report = Clock::now();
       log << fmt::format("replicates: {} running, {} done, {} waiting, {} elapsed\n", running.size(),
                          finished, pending.size() - next,
@@ -185,7 +189,20 @@ ReplicateOutcome run_replicates(const ReplicateRequest& req, std::ostream& log) 
   }
   if (stopping) throw Interrupted("interrupted: every running replicate wrote its checkpoint");
   if (!failures.empty()) throw std::runtime_error(failures.front());
+}
 
+ReplicateOutcome run_replicates(const ReplicateRequest& req, std::ostream& log) {
+  const auto t0 = Clock::now();
+  const std::vector<ReplicateJob> jobs = prepare_replicates(req, log);
+  run_replicate_jobs(req.program, jobs, req.jobs, req.stop_requested, req.quiet, log);
+  ReplicateOutcome out = summarise_replicate_directory(req, log);
+  out.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  log << fmt::format("replicates done in {}; results in {}\n", format_duration(out.wall_seconds),
+                     req.directory.string());
+  return out;
+}
+
+ReplicateOutcome summarise_replicate_directory(const ReplicateRequest& req, std::ostream& log) {
   // The statistics, from every replicate's reductions as they were written.
   ReplicateOutcome out;
   std::vector<std::vector<ShearResult>> series;
@@ -202,13 +219,9 @@ ReplicateOutcome run_replicates(const ReplicateRequest& req, std::ostream& log) 
       curves.push_back(fmt::format("replicate_{}/test_{}/shear.csv", k, stress_label(r.normal_stress_pa)));
     }
   }
-  out.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   if (missing_total > 0) {
-    log << fmt::format(
-        "{} test{} without a reduction (shear.max_steps): no table; replicates done in {}; results "
-        "in {}\n",
-        missing_total, missing_total == 1 ? "" : "s", format_duration(out.wall_seconds),
-        req.directory.string());
+    log << fmt::format("{} test{} without a reduction (shear.max_steps): no table\n", missing_total,
+                       missing_total == 1 ? "" : "s");
     return out;
   }
   out.summary = summarise_replicates(series);
@@ -231,9 +244,6 @@ ReplicateOutcome run_replicates(const ReplicateRequest& req, std::ostream& log) 
                       "figure3_failure_envelope.png\n"
                     : "figures not made (needs Debian's python3-matplotlib); the CSV files hold the data\n");
   }
-  out.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  log << fmt::format("replicates done in {}; results in {}\n", format_duration(out.wall_seconds),
-                     req.directory.string());
   return out;
 }
 

@@ -35,6 +35,26 @@ struct ReplicateOutcome {
   double wall_seconds = 0.0;
 };
 
+// One child process of a replicates run: `program args...`, its output appended to log_file, and
+// done_marker written when it exits with status 0.
+struct ReplicateJob {
+  std::string name;  // "DIR replicate k/N", for messages
+  std::vector<std::string> args;
+  std::filesystem::path log_file, done_marker;
+  std::uint64_t seed = 1;
+};
+
+// The parts of run_replicates, for a runner that pools the replicates of several directories (a study):
+// checks and prepares the directory (config.toml, checkpoint/) and lists the replicates still to run;
+// runs jobs as child processes, max_jobs at a time (a stop stops each running child once, which then
+// checkpoints, and throws Interrupted; a failed child throws std::runtime_error once the others end);
+// reads the replicates' reductions and writes the directory's tables and figures.
+std::vector<ReplicateJob> prepare_replicates(const ReplicateRequest& request, std::ostream& log);
+void run_replicate_jobs(const std::filesystem::path& program, const std::vector<ReplicateJob>& jobs,
+                        int max_jobs, const std::function<bool()>& stop_requested, bool quiet,
+                        std::ostream& log);
+ReplicateOutcome summarise_replicate_directory(const ReplicateRequest& request, std::ostream& log);
+
 // Runs (or, with resume, continues) the replicates into directory/replicate_<k>/ (each a complete series
 // run directory that `sigran resume` also continues on its own; its output in replicate_<k>.log), then
 // writes table3.md, table3.csv and replicates.json (mean, sd, every replicate), summary.json and

@@ -157,12 +157,10 @@ std::vector<StudyPointResult> run_study(const StudyRequest& req, std::ostream& l
     write_atomically(req.directory / "base.toml", {read_text_file(req.study.base, "configuration")});
     write_atomically(req.directory / "study.toml", {run_directory_study(req.study)});
   }
-  std::vector<StudyPointResult> results;
-  for (std::size_t k = 0; k < req.study.points.size(); ++k) {
-    const StudyPoint& p = req.study.points[k];
-    log << fmt::format("point {}/{}: {} = {} ({} replicates)\n", k + 1, req.study.points.size(), p.key,
-                       p.value, req.study.replicates)
-        << std::flush;
+  // Every point's replicates in one pool, so that no core idles while a point finishes its last one.
+  std::vector<ReplicateRequest> requests;
+  std::vector<ReplicateJob> jobs;
+  for (const StudyPoint& p : req.study.points) {
     ReplicateRequest r;
     r.program = req.program;
     r.directory = req.directory / p.label;
@@ -170,30 +168,38 @@ std::vector<StudyPointResult> run_study(const StudyRequest& req, std::ostream& l
     r.normal_stresses = p.normal_stresses;
     r.first_seed = p.first_seed;
     r.replicates = req.study.replicates;
-    r.jobs = std::min(req.jobs, req.study.replicates);
     r.threads_per_job = req.threads_per_job;
     r.checkpoint_minutes = req.checkpoint_minutes;
     r.resume = fs::is_directory(r.directory / "checkpoint");  // a point begun before a stop
     r.force = !r.resume;
     r.quiet = true;
     r.plot_script = req.series_plot_script;
-    r.stop_requested = req.stop_requested;
+    for (ReplicateJob& j : prepare_replicates(r, log)) jobs.push_back(std::move(j));
+    requests.push_back(std::move(r));
+  }
+  log << fmt::format("study {}: {} points, {} replicate runs\n", req.study.name, req.study.points.size(),
+                     jobs.size())
+      << std::flush;
+  run_replicate_jobs(req.program, jobs, req.jobs, req.stop_requested, req.quiet, log);
+  std::vector<StudyPointResult> results;
+  for (std::size_t k = 0; k < req.study.points.size(); ++k) {
+    const StudyPoint& p = req.study.points[k];
     std::ostringstream point_log;
-    const ReplicateOutcome out = run_replicates(r, point_log);
+    const ReplicateOutcome out = summarise_replicate_directory(requests[k], point_log);
     write_atomically(req.directory / (p.label + ".log"), {point_log.str()});
     if (!out.table)
       throw std::runtime_error("point " + p.label +
                                ": a test was cut short (shear.max_steps): no statistics");
     results.push_back({p, out.summary});
+    log << fmt::format("point {}/{}: {} = {}\n", k + 1, req.study.points.size(), p.key, p.value);
     for (const ReplicateRow& row : out.summary.rows)
       log << fmt::format(
-                 "  {:g} kPa: tau/sigma {:.3f} ± {:.3f}, phi'_max {:.2f} ± {:.2f}, psi_max {:.2f} ± {:.2f}, "
-                 "phi'_cv {:.2f} ± {:.2f}\n",
-                 row.normal_stress_pa / 1e3, row.ratio.mean, row.ratio.sd, row.phi_max_deg.mean,
-                 row.phi_max_deg.sd, row.psi_max_deg.mean, row.psi_max_deg.sd, row.phi_cv_deg.mean,
-                 row.phi_cv_deg.sd)
-          << std::flush;
+          "  {:g} kPa: tau/sigma {:.3f} ± {:.3f}, phi'_max {:.2f} ± {:.2f}, psi_max {:.2f} ± {:.2f}, "
+          "phi'_cv {:.2f} ± {:.2f}\n",
+          row.normal_stress_pa / 1e3, row.ratio.mean, row.ratio.sd, row.phi_max_deg.mean, row.phi_max_deg.sd,
+          row.psi_max_deg.mean, row.psi_max_deg.sd, row.phi_cv_deg.mean, row.phi_cv_deg.sd);
   }
+  log << std::flush;
   write_atomically(req.directory / "study.csv", {study_csv(results)});
   write_atomically(req.directory / "study.md", {study_markdown(results, req.study.name)});
   if (!req.plot_script.empty()) {
