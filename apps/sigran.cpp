@@ -22,6 +22,8 @@
 #include "sigran/io/progress.hpp"
 #include "sigran/io/run_output.hpp"
 #include "sigran/io/scenario.hpp"
+#include "sigran/analysis/direct_shear_analysis.hpp"
+#include "sigran/shear/calibration.hpp"
 #include "sigran/shear/replicates.hpp"
 #include "sigran/shear/series.hpp"
 #include "sigran/shear/shear_config.hpp"
@@ -251,6 +253,74 @@ int study(const std::string& file, const std::string& out_dir, bool force, int t
   return 0;
 }
 
+// `sigran calibrate FILE`: the deposition friction adjusted until psi_max and phi'_max at one stress match
+// a target (src/sigran/shear/calibration.hpp), then the series with it.
+struct CalibrateOptions {
+  double stress_pa = 200e3, psi = -1.0, phi = -1.0, tolerance = 0.5, low = 0.0, high = 0.0;
+  int replicates = 3, max_iterations = 6;
+  bool resume = false;
+};
+
+int calibrate(const std::string& file, const std::vector<std::string>& sets, const std::string& out_dir, bool force,
+              int threads, int jobs, bool quiet, const CalibrateOptions& o, const std::string& program,
+              double checkpoint_minutes) {
+  sigran::CalibrationRequest req;
+  req.config_file = file;
+  req.overrides = sets;
+  req.normal_stress_pa = o.stress_pa;
+  req.target_psi_max_deg = o.psi;
+  req.target_phi_max_deg = o.phi;
+  if (o.psi < 0.0 || o.phi < 0.0) {
+    const auto paper = sigran::paper_row_at(sigran::paper_table3_dem(), o.stress_pa);
+    if (!paper) {
+      error_line(
+          fmt::format("calibrate: the paper has no test at {:g} kPa: give --psi and --phi (deg)", o.stress_pa / 1e3));
+      return 2;
+    }
+    if (o.psi < 0.0) req.target_psi_max_deg = paper->psi_max;
+    if (o.phi < 0.0) req.target_phi_max_deg = paper->phi_max;
+  }
+  req.tolerance_deg = o.tolerance;
+  req.friction_low = o.low;
+  req.friction_high = o.high;
+  req.max_iterations = o.max_iterations;
+  req.replicates = o.replicates;
+  std::error_code ec;
+  req.program = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) req.program = std::filesystem::absolute(program);
+  req.directory = out_dir.empty()
+                      ? std::filesystem::path("runs/calibrate-" + std::filesystem::path(file).stem().string())
+                      : std::filesystem::path(out_dir);
+  const int cores = std::max(1u, std::thread::hardware_concurrency());
+  req.threads_per_job = threads > 0 ? threads : 1;
+  req.jobs = jobs > 0 ? jobs : std::max(1, cores / req.threads_per_job);
+  req.checkpoint_minutes = checkpoint_minutes;
+  req.force = force;
+  req.resume = o.resume;
+  req.quiet = quiet;
+  req.plot_script = find_plot_script(program);
+  req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+  try {
+    (void)sigran::run_calibration(req, std::cout);
+  } catch (const sigran::ConfigError& e) {
+    error_line(e.what());
+    return 2;
+  } catch (const sigran::Interrupted& e) {
+    fmt::print(stderr, "sigran: {}; continue with the same command and --resume\n", e.what());
+    const int signal = g_stop_signal.load();
+    return 128 + (signal != 0 ? signal : SIGINT);
+  } catch (const std::invalid_argument& e) {
+    error_line(e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    error_line(e.what());
+    return 1;
+  }
+  return 0;
+}
+
 // `sigran shear FILE` (or `sigran resume DIR`, which reads DIR/config.toml): a direct shear series
 // (src/sigran/shear/series.hpp) into a run directory.
 int shear(const std::string& file, std::vector<std::string> overrides, const std::string& out_dir, bool force,
@@ -380,6 +450,36 @@ int main(int argc, char** argv) {
   study_cmd->add_option("--checkpoint-minutes", checkpoint_minutes, "wall-clock minutes between checkpoints")
       ->check(CLI::PositiveNumber);
 
+  CLI::App* calibrate_cmd = app.add_subcommand(
+      "calibrate", "adjust the deposition friction until psi_max and phi'_max at one stress match a target");
+  CalibrateOptions cal;
+  calibrate_cmd->add_option("FILE", file, "direct shear configuration (TOML)")->required();
+  calibrate_cmd->add_option("--set", sets, "override a key: key.path=value (repeatable)")->allow_extra_args(false);
+  calibrate_cmd->add_option("--stress", cal.stress_pa, "normal stress of the calibration tests, Pa (default 200e3)")
+      ->check(CLI::PositiveNumber);
+  calibrate_cmd->add_option("--psi", cal.psi, "target psi_max, deg (default: the paper's DEM at --stress)")
+      ->check(CLI::Range(0.0, 45.0));
+  calibrate_cmd->add_option("--phi", cal.phi, "target phi'_max, deg (default: the paper's DEM at --stress)")
+      ->check(CLI::Range(0.0, 80.0));
+  calibrate_cmd->add_option("--tolerance", cal.tolerance, "|mismatch| in deg that ends it (default 0.5)")
+      ->check(CLI::PositiveNumber);
+  calibrate_cmd->add_option("--low", cal.low, "lowest deposition friction tried (default 0)")
+      ->check(CLI::Range(0.0, 10.0));
+  calibrate_cmd->add_option("--high", cal.high, "highest (default: the sliding friction)")
+      ->check(CLI::Range(0.0, 10.0));
+  calibrate_cmd->add_option("--replicates", cal.replicates, "samples per iteration (default 3)")
+      ->check(CLI::Range(1, 1000));
+  calibrate_cmd->add_option("--max-iterations", cal.max_iterations, "iterations at most (default 6)")
+      ->check(CLI::Range(1, 100));
+  calibrate_cmd->add_option("--out", out_dir, "run directory (default runs/calibrate-<file name>)");
+  calibrate_cmd->add_option("--jobs", jobs, "replicate processes at a time (0: one per core)")
+      ->check(CLI::Range(0, 256));
+  calibrate_cmd->add_option("--threads", threads, "threads of each replicate process (default 1)")
+      ->check(CLI::Range(0, 4096));
+  calibrate_cmd->add_flag("--force", force, "write into a run directory that already holds files");
+  calibrate_cmd->add_flag("--resume", cal.resume, "continue a stopped calibration in --out");
+  calibrate_cmd->add_flag("--quiet,-q", quiet, "no progress lines on stderr");
+
   CLI::App* resume_cmd =
       app.add_subcommand("resume", "continue a stopped direct shear series from its last checkpoint");
   std::string resume_dir;
@@ -412,6 +512,8 @@ int main(int argc, char** argv) {
       if (jobs >= 0) sets.push_back("test.jobs=" + std::to_string(jobs));
       return shear(file, sets, out_dir, force, threads, quiet, dry_run, argv[0], false, checkpoint_minutes);
     }
+    if (*calibrate_cmd)
+      return calibrate(file, sets, out_dir, force, threads, jobs, quiet, cal, argv[0], checkpoint_minutes);
     if (*study_cmd)
       return study(file, out_dir, force, threads, jobs, quiet, dry_run, argv[0], false, checkpoint_minutes);
     if (*resume_cmd) {

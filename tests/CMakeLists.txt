@@ -178,6 +178,15 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
   set_tests_properties(cli.study_two_points PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()
 
+# The calibration through the program: two iterations on a tiny sample, the report against each
+# iteration's own statistics, the series with the chosen friction, and a refusal without targets.
+if(EXISTS ${SIGRAN_PLOT_PYTHON})
+  add_test(NAME cli.calibrate_two_iterations
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_calibration.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/calibrate)
+  set_tests_properties(cli.calibrate_two_iterations PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+endif()
+
 # A series far larger than any machine's memory (1e8 beads: about 4 TB) is refused before it starts.
 add_test(NAME cli.shear_memory_refused_exits_2
          COMMAND ${SIGRAN_CLI_CHECK}
