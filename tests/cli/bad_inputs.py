@@ -44,7 +44,9 @@ def main():
         f.write('[test]\nkind = "direct_shear"\n[box]\nlength = "long"\n')
     damaged = os.path.join(work, "damaged_run")
     os.makedirs(os.path.join(damaged, "checkpoint"))
-    shutil.copy(quick, os.path.join(damaged, "config.toml"))
+    with open(quick) as src, open(os.path.join(damaged, "config.toml"), "w") as dst:
+        # One series (not the example's replicates), whose prepared sample is the damaged file below.
+        dst.write(src.read().replace("\nreplicates = 6", "\nreplicates = 1"))
     with open(os.path.join(damaged, "checkpoint", "sample.ckpt"), "wb") as f:
         f.write(b"SIGRANCK\x01\x00\x00\x00" + b"\x00" * 6)
 
@@ -90,7 +92,8 @@ def main():
     before = tree_digest(sentinel)
     rows, failures = [], []
     for name, cmd, must_name in cases:
-        r = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+        # A refusal takes well under a second; a bad input that gets through would run a series.
+        r = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, OMP_NUM_THREADS="1"), timeout=120)
         err = r.stderr.strip().splitlines()
         line = err[-1] if err else ""
         ok = r.returncode != 0 and line.startswith("sigran: error:") and must_name in line and \

@@ -14,6 +14,7 @@
 #include "sigran/io/atomic_file.hpp"
 #include "sigran/io/scenario.hpp"
 #include "sigran/shear/replicates.hpp"
+#include "sigran/shear/series.hpp"
 
 namespace sigran {
 
@@ -72,16 +73,7 @@ CalibrationOutcome run_calibration(const CalibrationRequest& req, std::ostream& 
     throw std::invalid_argument(fmt::format(
         "calibration bracket [{}, {}] of the deposition friction is empty", req.friction_low, high));
   const fs::path checkpoints = req.directory / "checkpoint";
-  if (req.resume) {
-    if (!fs::is_directory(checkpoints))
-      throw std::invalid_argument("run directory " + req.directory.string() +
-                                  " has no checkpoint/ directory: nothing to resume");
-  } else if (fs::exists(req.directory) && !fs::is_empty(req.directory) && !req.force) {
-    throw std::invalid_argument(
-        "run directory " + req.directory.string() +
-        " exists and is not empty; choose another with --out, or --force (or the same "
-        "command with --resume to continue it)");
-  }
+  require_usable_run_directory(req.directory, req.resume, req.force, "the same command with --resume");
   fs::create_directories(checkpoints);
   auto replicates_of = [&](const fs::path& dir, std::vector<std::string> overrides, int replicates) {
     overrides.insert(overrides.begin(), req.overrides.begin(), req.overrides.end());

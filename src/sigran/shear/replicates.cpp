@@ -73,16 +73,7 @@ std::string exit_text(int status) {
 std::vector<ReplicateJob> prepare_replicates(const ReplicateRequest& req, std::ostream& log) {
   if (req.replicates < 1) throw std::invalid_argument("replicates must be at least 1");
   const fs::path checkpoints = req.directory / "checkpoint";
-  if (req.resume) {
-    if (!fs::is_directory(checkpoints))
-      throw std::invalid_argument("run directory " + req.directory.string() +
-                                  " has no checkpoint/ directory: nothing to resume");
-  } else if (fs::exists(req.directory) && !fs::is_empty(req.directory) && !req.force) {
-    throw std::invalid_argument(
-        "run directory " + req.directory.string() +
-        " exists and is not empty; choose another with --out, or --force (or sigran resume " +
-        req.directory.string() + " to continue it)");
-  }
+  require_usable_run_directory(req.directory, req.resume, req.force);
   if (!req.resume) {
     // A fresh run into an old directory: no earlier replicate may be mixed into this one's results.
     fs::remove_all(checkpoints);

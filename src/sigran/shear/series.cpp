@@ -154,6 +154,19 @@ void mark_done(const fs::path& done, const fs::path& checkpoint, const ShearResu
 
 }  // namespace
 
+void require_usable_run_directory(const fs::path& directory, bool resume, bool force,
+                                  const std::string& continue_with) {
+  if (resume) {
+    if (!fs::is_directory(directory / "checkpoint"))
+      throw std::invalid_argument("run directory " + directory.string() +
+                                  " has no checkpoint/ directory: nothing to resume");
+  } else if (fs::exists(directory) && !fs::is_empty(directory) && !force) {
+    throw std::invalid_argument(
+        "run directory " + directory.string() + " exists and is not empty; choose another with --out, or --force (or " +
+        (continue_with.empty() ? "sigran resume " + directory.string() : continue_with) + " to continue it)");
+  }
+}
+
 std::string stress_label(double stress) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%gkPa", stress / 1e3);
@@ -240,15 +253,7 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
         throw std::invalid_argument("normal stresses " + stress_label(req.normal_stresses[a]) +
                                     " appear twice: each test needs its own directory");
   const fs::path checkpoints = req.directory / "checkpoint";
-  if (req.resume) {
-    if (!fs::is_directory(checkpoints))
-      throw std::invalid_argument("run directory " + req.directory.string() +
-                                  " has no checkpoint/ directory: nothing to resume");
-  } else if (fs::exists(req.directory) && !fs::is_empty(req.directory) && !req.force) {
-    throw std::invalid_argument("run directory " + req.directory.string() +
-                                " exists and is not empty; choose another with --out, or --force (or sigran resume " +
-                                req.directory.string() + " to continue it)");
-  }
+  require_usable_run_directory(req.directory, req.resume, req.force);
   // A fresh run (--force into an old directory) must not leave the old run's checkpoints for a later
   // resume to mix into its results.
   if (!req.resume) fs::remove_all(checkpoints);

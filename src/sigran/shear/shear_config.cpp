@@ -3,6 +3,8 @@
 // displacement, record interval, box against the grain size), each located at the key it is about.
 #include "sigran/shear/shear_config.hpp"
 
+#include <cstdio>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -121,6 +123,15 @@ void read_test(const TableReader& top, ShearSeriesConfig& c) {
   for (std::size_t k = 0; k < c.normal_stresses.size(); ++k)
     t.require("normal_stresses", c.normal_stresses[k] > 0.0,
               "element " + std::to_string(k) + " (" + num(c.normal_stresses[k]) + ") must be positive (Pa)");
+  // Each test has its directory test_<stress>kPa: two stresses with one label would share it.
+  for (std::size_t a = 0; a < c.normal_stresses.size(); ++a)
+    for (std::size_t b = a + 1; b < c.normal_stresses.size(); ++b) {
+      char la[32], lb[32];
+      std::snprintf(la, sizeof la, "%g", c.normal_stresses[a] / 1e3);
+      std::snprintf(lb, sizeof lb, "%g", c.normal_stresses[b] / 1e3);
+      t.require("normal_stresses", std::string(la) != lb,
+                std::string("the normal stress ") + la + " kPa appears twice: each test needs its own directory");
+    }
   const auto threads = t.get<std::int64_t>("threads", 0);
   t.require("threads", threads >= 0 && threads <= 4096, "must be 0 (OpenMP default) or a thread count");
   c.threads = static_cast<int>(threads);

@@ -15,6 +15,7 @@
 #include "sigran/io/scenario.hpp"
 #include "sigran/io/toml_reader.hpp"
 #include "sigran/shear/replicates.hpp"
+#include "sigran/shear/series.hpp"
 #include "sigran/shear/shear_config.hpp"
 
 namespace sigran {
@@ -140,16 +141,7 @@ StudyConfig load_study(const std::string& path) {
 
 std::vector<StudyPointResult> run_study(const StudyRequest& req, std::ostream& log) {
   const fs::path checkpoints = req.directory / "checkpoint";
-  if (req.resume) {
-    if (!fs::is_directory(checkpoints))
-      throw std::invalid_argument("run directory " + req.directory.string() +
-                                  " has no checkpoint/ directory: nothing to resume");
-  } else if (fs::exists(req.directory) && !fs::is_empty(req.directory) && !req.force) {
-    throw std::invalid_argument(
-        "run directory " + req.directory.string() +
-        " exists and is not empty; choose another with --out, or --force (or sigran resume " +
-        req.directory.string() + " to continue it)");
-  }
+  require_usable_run_directory(req.directory, req.resume, req.force);
   if (!req.resume)
     for (const StudyPoint& p : req.study.points) fs::remove_all(req.directory / p.label);
   fs::create_directories(checkpoints);
