@@ -20,7 +20,7 @@ def fail(message):
     sys.exit(1)
 
 
-def write_study(path, key, values):
+def write_study(path, key, values, extra=""):
     base = os.path.relpath(CONFIG, os.path.dirname(path))
     with open(path, "w") as f:
         f.write(f"""[study]
@@ -31,17 +31,19 @@ set = ["box.length=0.02", "box.lower_height=0.006", "sample.height=0.012", "shea
 [[study.sweep]]
 key = "{key}"
 values = {values}
-""")
+{extra}""")
 
 
 shutil.rmtree(WORK, ignore_errors=True)
 os.makedirs(WORK)
 
 # Refused before anything is written: an unknown key, and a value the configuration does not accept.
-for name, key, values, expect in (("typo", "shear.inertial_numbr", "[1e-3]", "shear.inertial_numbr"),
-                                  ("bad_value", "shear.inertial_number", "[1e-3, 2.0]", "inertial_number")):
+for name, key, values, extra, expect in (
+        ("typo", "shear.inertial_numbr", "[1e-3]", "", "shear.inertial_numbr"),
+        ("bad_value", "shear.inertial_number", "[1e-3, 2.0]", "", "inertial_number"),
+        ("bad_reference", "shear.inertial_number", "[1e-3, 2e-3]", "reference = 5e-4", "study.sweep.0.reference")):
     study = os.path.join(WORK, f"{name}.toml")
-    write_study(study, key, values)
+    write_study(study, key, values, extra)
     out = os.path.join(WORK, f"{name}_run")
     done = subprocess.run([SIGRAN, "study", study, "--out", out], capture_output=True, text=True, timeout=60)
     lines = done.stderr.strip().splitlines()
@@ -72,6 +74,9 @@ for r in rows:
                 fail(f"{r['value']}: {q} {which} {r[f'{q}_{which}']} in study.csv, {stats[which][q]} in the point")
     if r["replicates"] != "2":
         fail(f"{r['value']}: {r['replicates']} replicates, expected 2")
+with open(os.path.join(out, "study.md")) as f:
+    if "Shift from shear.inertial_number = 0.001" not in f.read():
+        fail("study.md has no shift table against the reference 0.001")
 for name in ("study.md", "study.toml", "base.toml"):
     if not os.path.exists(os.path.join(out, name)):
         fail(f"no {name} in the study's directory")

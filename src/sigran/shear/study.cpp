@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <ostream>
 #include <set>
@@ -25,7 +26,7 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr std::string_view kStudyKeys[] = {"base", "replicates", "jobs", "set", "directory", "sweep"};
-constexpr std::string_view kSweepKeys[] = {"key", "values"};
+constexpr std::string_view kSweepKeys[] = {"key", "values", "reference"};
 constexpr std::string_view kRootKeys[] = {"study"};
 // Keys that a point cannot sweep: the study sets them itself.
 constexpr std::string_view kReservedKeys[] = {"test.replicates", "test.jobs", "output.directory"};
@@ -68,7 +69,7 @@ std::string run_directory_study(const StudyConfig& c) {
   for (const StudySweep& sw : c.sweeps) {
     os << "\n[[study.sweep]]\nkey = " << quoted(sw.key) << "\nvalues = [";
     for (std::size_t k = 0; k < sw.values.size(); ++k) os << (k ? ", " : "") << sw.values[k];
-    os << "]\n";
+    os << "]\nreference = " << sw.values[sw.reference] << '\n';
   }
   return os.str();
 }
@@ -112,12 +113,20 @@ StudyConfig load_study(const std::string& path) {
     s.require("values", values != nullptr && !values->empty(),
               "must be a non-empty array of the key's values");
     for (const toml::node& v : *values) sw.values.push_back(toml_text(v));
+    sw.reference = 0;
+    if (s.has("reference")) {
+      const std::string ref = toml_text(*s.raw().get("reference"));
+      const auto at = std::find(sw.values.begin(), sw.values.end(), ref);
+      s.require("reference", at != sw.values.end(), "must be one of the sweep's values, got " + ref);
+      sw.reference = static_cast<std::size_t>(at - sw.values.begin());
+    }
     for (const std::string& value : sw.values) {
       StudyPoint p;
       p.sweep = i;
       p.key = sw.key;
       p.value = value;
       p.label = safe_label(sw.key + "=" + value);
+      p.reference = sw.values[sw.reference] == value;
       s.require("values", labels.insert(p.label).second, "value " + value + " appears twice for " + sw.key);
       std::vector<std::string> overrides = c.common_overrides;
       overrides.push_back(sw.key + "=" + value);
@@ -227,22 +236,46 @@ std::string study_csv(const std::vector<StudyPointResult>& results) {
 std::string study_markdown(const std::vector<StudyPointResult>& results, const std::string& title) {
   std::ostringstream md;
   md << "# Study " << title
-     << "\n\nEvery number is the mean ± standard deviation over the point's replicates.\n";
-  std::size_t sweep = static_cast<std::size_t>(-1);
-  for (const StudyPointResult& r : results) {
-    if (r.point.sweep != sweep) {
-      sweep = r.point.sweep;
-      md << "\n## " << r.point.key << "\n\n| " << r.point.key
-         << " | σ_n | n | τ_max/σ_n | φ'_max (deg) | ψ_max (deg) | φ'_cv (deg) | at constant volume |\n"
-            "|---|---|---|---|---|---|---|---|\n";
+     << "\n\nEvery number is the mean ± standard deviation over the point's replicates. Below each sweep's "
+        "table, each point's shift from the sweep's reference in units of the pooled standard deviation, "
+        "(mean - reference) / sqrt((sd^2 + sd_ref^2) / 2): a shift within about ±1.5 is not resolved by 3 "
+        "replicates.\n";
+  auto shift = [](const Spread& a, const Spread& ref) {
+    const double pooled = std::sqrt(0.5 * (a.sd * a.sd + ref.sd * ref.sd));
+    return pooled > 0.0 ? fmt::format("{:+.1f}", (a.mean - ref.mean) / pooled) : std::string("–");
+  };
+  for (std::size_t first = 0; first < results.size();) {
+    std::size_t last = first;
+    while (last < results.size() && results[last].point.sweep == results[first].point.sweep) ++last;
+    const std::string& key = results[first].point.key;
+    const StudyPointResult* ref = &results[first];
+    for (std::size_t k = first; k < last; ++k)
+      if (results[k].point.reference) ref = &results[k];
+    md << "\n## " << key << "\n\n| " << key
+       << " | σ_n | n | τ_max/σ_n | φ'_max (deg) | ψ_max (deg) | φ'_cv (deg) | at constant volume |\n"
+          "|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t k = first; k < last; ++k)
+      for (const ReplicateRow& row : results[k].summary.rows)
+        md << fmt::format(
+            "| {} | {:g} kPa | {} | {:.3f} ± {:.3f} | {:.2f} ± {:.2f} | {:.2f} ± {:.2f} | {:.2f} ± {:.2f} | "
+            "{} of {} |\n",
+            results[k].point.value, row.normal_stress_pa / 1e3, row.ratio.n, row.ratio.mean, row.ratio.sd,
+            row.phi_max_deg.mean, row.phi_max_deg.sd, row.psi_max_deg.mean, row.psi_max_deg.sd,
+            row.phi_cv_deg.mean, row.phi_cv_deg.sd, row.at_constant_volume, row.replicates.size());
+    md << "\nShift from " << key << " = " << ref->point.value << " in pooled standard deviations:\n\n| "
+       << key << " | σ_n | τ_max/σ_n | φ'_max | ψ_max | φ'_cv |\n|---|---|---|---|---|---|\n";
+    for (std::size_t k = first; k < last; ++k) {
+      if (&results[k] == ref) continue;
+      for (std::size_t j = 0; j < results[k].summary.rows.size() && j < ref->summary.rows.size(); ++j) {
+        const ReplicateRow& a = results[k].summary.rows[j];
+        const ReplicateRow& b = ref->summary.rows[j];
+        md << fmt::format("| {} | {:g} kPa | {} | {} | {} | {} |\n", results[k].point.value,
+                          a.normal_stress_pa / 1e3, shift(a.ratio, b.ratio),
+                          shift(a.phi_max_deg, b.phi_max_deg), shift(a.psi_max_deg, b.psi_max_deg),
+                          shift(a.phi_cv_deg, b.phi_cv_deg));
+      }
     }
-    for (const ReplicateRow& row : r.summary.rows)
-      md << fmt::format(
-          "| {} | {:g} kPa | {} | {:.3f} ± {:.3f} | {:.2f} ± {:.2f} | {:.2f} ± {:.2f} | {:.2f} ± {:.2f} | "
-          "{} of {} |\n",
-          r.point.value, row.normal_stress_pa / 1e3, row.ratio.n, row.ratio.mean, row.ratio.sd,
-          row.phi_max_deg.mean, row.phi_max_deg.sd, row.psi_max_deg.mean, row.psi_max_deg.sd,
-          row.phi_cv_deg.mean, row.phi_cv_deg.sd, row.at_constant_volume, row.replicates.size());
+    first = last;
   }
   return md.str();
 }

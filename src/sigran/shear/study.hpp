@@ -24,14 +24,17 @@ namespace sigran {
 //   [[study.sweep]]
 //   key = "shear.inertial_number"
 //   values = [1e-3, 5e-4]
+//   reference = 1e-3                   # the value the others are compared with (default the first)
 struct StudySweep {
   std::string key;                  // "section.key" of the direct shear configuration
   std::vector<std::string> values;  // TOML text of each value, as written after "key="
+  std::size_t reference = 0;        // the value the others are compared with (default the first)
 };
 struct StudyPoint {
   std::size_t sweep = 0;  // index into sweeps
   std::string key, value;
   std::string label;            // directory name: "<key>=<value>" with unsafe characters replaced
+  bool reference = false;       // its sweep's reference value
   std::string resolved_config;  // the point's configuration, as its replicates read it
   std::vector<double> normal_stresses;
   std::uint64_t first_seed = 1;
@@ -76,7 +79,8 @@ std::vector<StudyPointResult> run_study(const StudyRequest& request, std::ostrea
 // `sweep,key,value,normal_stress_kpa,replicates,ratio_mean,ratio_sd,...` for ratio, phi_max_deg,
 // psi_max_deg, phi_cv_deg and phi_cv_taylor_deg, and at_constant_volume: one row per point and stress.
 std::string study_csv(const std::vector<StudyPointResult>& results);
-// One table per sweep: every number as mean ± sd per value and stress.
+// One table per sweep: every number as mean ± sd per value and stress, then each value's shift from the
+// sweep's reference in pooled standard deviations.
 std::string study_markdown(const std::vector<StudyPointResult>& results, const std::string& title);
 
 }  // namespace sigran
