@@ -162,6 +162,7 @@ int shear_replicates(const std::string& file, const sigran::ShearSeriesConfig& c
   req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGHUP, on_stop_signal);  // a closed terminal: stop and checkpoint too
   try {
     const sigran::SeriesEstimate est = sigran::estimate_series(
         cfg.spec, cfg.normal_stresses, assumed_particle_steps_per_thread * req.threads_per_job);
@@ -227,11 +228,11 @@ int study(const std::string& file, const std::string& out_dir, bool force, int t
   req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGHUP, on_stop_signal);  // a closed terminal: stop and checkpoint too
   try {
     fmt::print(stderr,
                "sigran: study {}: {} points of {} replicates each, {} at a time on {} thread{} each -> {}\n",
-               req.study.name, req.study.points.size(), req.study.replicates,
-               std::min(req.jobs, req.study.replicates), req.threads_per_job,
+               req.study.name, req.study.points.size(), req.study.replicates, req.jobs, req.threads_per_job,
                req.threads_per_job == 1 ? "" : "s", req.directory.string());
     if (dry_run) {
       for (const sigran::StudyPoint& p : req.study.points)
@@ -302,6 +303,7 @@ int calibrate(const std::string& file, const std::vector<std::string>& sets, con
   req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGHUP, on_stop_signal);  // a closed terminal: stop and checkpoint too
   try {
     (void)sigran::run_calibration(req, std::cout);
   } catch (const sigran::ConfigError& e) {
@@ -353,6 +355,7 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
   req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
+  std::signal(SIGHUP, on_stop_signal);  // a closed terminal: stop and checkpoint too
   req.plot_script = find_plot_script(program);
   const int n_threads = threads_in_use();
   try {

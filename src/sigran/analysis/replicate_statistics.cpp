@@ -193,12 +193,17 @@ std::string replicate_table_markdown(const ReplicateSummary& s) {
                         r.normal_stress_pa / 1e3, k + 1, x.peak_stress_ratio, x.phi_max_deg, x.psi_max_deg,
                         x.phi_cv_deg, x.cv_volume_rate, phi_cv_taylor_deg(x));
     }
-  md << "\nPeak failure envelope over all replicates (least squares, ± one standard error):\n\n";
+  md << "\nPeak failure envelope over all replicates (least squares, ± one standard error as if every test "
+        "were independent; the tests of one replicate share its preparation, so the spread of the "
+        "replicates' "
+        "own envelopes below is the safer measure):\n\n";
   if (s.has_cohesion_fit) md << "- with a cohesion: " << envelope_line(s.with_cohesion, true) << '\n';
   md << "- through the origin: " << envelope_line(s.through_origin, false) << '\n';
-  md << fmt::format("- each replicate's own envelope{}: φ' = {}\n",
-                    s.has_cohesion_fit ? " (with a cohesion)" : "",
-                    pm(s.replicate_friction_angle_deg, 2) + " deg");
+  const Spread& own = s.replicate_friction_angle_deg;
+  md << fmt::format(
+      "- each replicate's own envelope{}: φ' = {} deg (± sd; standard error of the mean {:.2f} deg)\n",
+      s.has_cohesion_fit ? " (with a cohesion)" : "", pm(own, 2),
+      own.sd / std::sqrt(static_cast<double>(own.n)));
   const SeriesEnvelopes dem = paper_envelopes(paper_table3_dem());
   if (dem.with_cohesion && s.has_cohesion_fit)
     md << fmt::format("- the paper's DEM (its Table 3): φ' = {:.2f} deg, c = {:.2f} kPa\n",

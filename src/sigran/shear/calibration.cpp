@@ -13,6 +13,7 @@
 
 #include "sigran/io/atomic_file.hpp"
 #include "sigran/io/scenario.hpp"
+#include "sigran/io/toml_reader.hpp"
 #include "sigran/shear/replicates.hpp"
 #include "sigran/shear/series.hpp"
 
@@ -74,6 +75,16 @@ CalibrationOutcome run_calibration(const CalibrationRequest& req, std::ostream& 
         "calibration bracket [{}, {}] of the deposition friction is empty", req.friction_low, high));
   const fs::path checkpoints = req.directory / "checkpoint";
   require_usable_run_directory(req.directory, req.resume, req.force, "the same command with --resume");
+  if (!req.resume) {  // a fresh calibration (--force): nothing of an old one may be read back as its own
+    std::vector<fs::path> old;
+    if (fs::is_directory(req.directory))
+      for (const auto& entry : fs::directory_iterator(req.directory)) {
+        const std::string name = entry.path().filename().string();
+        if (name.rfind("iteration_", 0) == 0 || name == "series" || name.rfind("calibration.", 0) == 0)
+          old.push_back(entry.path());
+      }
+    for (const fs::path& p : old) fs::remove_all(p);
+  }
   fs::create_directories(checkpoints);
   auto replicates_of = [&](const fs::path& dir, std::vector<std::string> overrides, int replicates) {
     overrides.insert(overrides.begin(), req.overrides.begin(), req.overrides.end());
@@ -89,8 +100,11 @@ CalibrationOutcome run_calibration(const CalibrationRequest& req, std::ostream& 
     r.jobs = std::min(req.jobs, replicates);
     r.threads_per_job = req.threads_per_job;
     r.checkpoint_minutes = req.checkpoint_minutes;
-    r.resume = fs::is_directory(dir / "checkpoint");
-    r.force = !r.resume;
+    // Resumed where it was begun with this very configuration; begun with another (the search took
+    // another turn, or the series another friction), it is run again.
+    r.resume = fs::is_directory(dir / "checkpoint") && fs::exists(dir / "config.toml") &&
+               read_text_file((dir / "config.toml").string(), "configuration") == r.resolved_config;
+    r.force = true;
     r.quiet = true;
     r.plot_script = req.plot_script;
     r.stop_requested = req.stop_requested;
@@ -127,8 +141,9 @@ CalibrationOutcome run_calibration(const CalibrationRequest& req, std::ostream& 
     out.iterations.push_back(it);
     log << fmt::format(
                "iteration {}: deposition friction {:.4f}: psi_max {:.2f} ± {:.2f}, phi'_max {:.2f} ± {:.2f} "
-               "deg, mismatch {:+.2f} deg\n",
-               k, mu, it.psi_max_deg, it.psi_max_sd, it.phi_max_deg, it.phi_max_sd, it.mismatch_deg)
+               "deg, mismatch {:+.2f} deg (psi {:+.2f}, phi {:+.2f})\n",
+               k, mu, it.psi_max_deg, it.psi_max_sd, it.phi_max_deg, it.phi_max_sd, it.mismatch_deg,
+               it.psi_max_deg - req.target_psi_max_deg, it.phi_max_deg - req.target_phi_max_deg)
         << std::flush;
     if (std::abs(it.mismatch_deg) <= req.tolerance_deg) {
       out.converged = true;

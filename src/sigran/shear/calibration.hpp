@@ -20,7 +20,10 @@ struct CalibrationRequest {
   std::vector<std::string> overrides;
   double normal_stress_pa = 200e3;
   double target_psi_max_deg = 0.0, target_phi_max_deg = 0.0;
-  double tolerance_deg = 0.5;                      // |psi - target| + |phi - target| within this: done
+  // Done when the mismatch (psi - target) + (phi - target) is within this. With one knob for two
+  // numbers the search balances them: psi 1 deg high and phi 1 deg low is a mismatch of 0, and the
+  // report gives both deviations.
+  double tolerance_deg = 0.5;
   double friction_low = 0.0, friction_high = 0.0;  // the bracket searched; high 0: the sliding friction
   int max_iterations = 6;
   int replicates = 3, jobs = 1, threads_per_job = 1;

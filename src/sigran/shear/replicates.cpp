@@ -4,6 +4,7 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,6 +19,7 @@
 
 #include "sigran/io/atomic_file.hpp"
 #include "sigran/io/progress.hpp"
+#include "sigran/io/toml_reader.hpp"
 #include "sigran/shear/direct_shear.hpp"
 #include "sigran/shear/series.hpp"
 
@@ -34,9 +36,12 @@ struct Child {
   Clock::time_point start;
 };
 
-// Starts `program args...` with stdout and stderr appended to `log_file`, in a process group of its
-// own: a Ctrl-C at the terminal reaches this process only, which stops each child once (a second
-// signal would kill a child while it writes its checkpoint).
+// Starts this program (/proc/self/exe, so that a rebuild or a removed file during a long run does not
+// change what the later children run) as `program args...`, with stdout and stderr appended to
+// `log_file`, in a process group of its own: a Ctrl-C at the terminal reaches this process only, which
+// stops each child once (a second signal would kill a child while it writes its checkpoint). The stop
+// signals are blocked across the fork, so that one arriving then is not spent on the child's copy of
+// this process's handler; the child dies with its parent.
 pid_t spawn(const fs::path& program, const std::vector<std::string>& args, const fs::path& log_file) {
   std::vector<std::string> argv_store{program.string()};
   argv_store.insert(argv_store.end(), args.begin(), args.end());
@@ -46,20 +51,61 @@ pid_t spawn(const fs::path& program, const std::vector<std::string>& args, const
   const int fd = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   if (fd < 0)
     throw std::runtime_error(fmt::format("cannot open {}: {}", log_file.string(), std::strerror(errno)));
+  sigset_t stops, before;
+  sigemptyset(&stops);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&stops, sig);
+  ::pthread_sigmask(SIG_BLOCK, &stops, &before);
+  const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
-  if (pid < 0) {
-    ::close(fd);
-    throw std::runtime_error(fmt::format("cannot start a replicate process: {}", std::strerror(errno)));
-  }
   if (pid == 0) {
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) std::signal(sig, SIG_DFL);
+    ::pthread_sigmask(SIG_SETMASK, &before, nullptr);
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+    if (::getppid() != parent) std::_Exit(128 + SIGTERM);  // the parent died before prctl
     ::setpgid(0, 0);
     ::dup2(fd, STDOUT_FILENO);
     ::dup2(fd, STDERR_FILENO);
-    ::execv(argv[0], argv.data());
+    ::execv("/proc/self/exe", argv.data());
+    const std::string why =
+        std::string("sigran: error: cannot start ") + argv[0] + ": " + std::strerror(errno) + "\n";
+    (void)!::write(STDERR_FILENO, why.data(), why.size());
     std::_Exit(127);
   }
+  const int fork_errno = errno;
+  ::pthread_sigmask(SIG_SETMASK, &before, nullptr);
   ::close(fd);
+  if (pid < 0)
+    throw std::runtime_error(fmt::format("cannot start a replicate process: {}", std::strerror(fork_errno)));
   return pid;
+}
+
+// Stops the children still running (SIGTERM: each writes its checkpoint) and waits for them.
+void stop_and_wait(const std::vector<pid_t>& pids) {
+  for (pid_t pid : pids) ::kill(pid, SIGTERM);
+  for (pid_t pid : pids) {
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+  }
+}
+
+// What a fresh run into an old directory removes: the old run's replicates, logs and results, so that
+// none of them can be read as this run's.
+void clear_old_run(const fs::path& dir) {
+  if (!fs::is_directory(dir)) return;
+  static const char* const kResults[] = {"checkpoint",
+                                         "table3.md",
+                                         "table3.csv",
+                                         "replicates.json",
+                                         "summary.json",
+                                         "envelopes.csv",
+                                         "figure2_stress_ratio_dilation.png",
+                                         "figure3_failure_envelope.png"};
+  for (const char* name : kResults) fs::remove_all(dir / name);
+  std::vector<fs::path> old;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().filename().string().rfind("replicate_", 0) == 0) old.push_back(entry.path());
+  for (const fs::path& p : old) fs::remove_all(p);
 }
 
 std::string exit_text(int status) {
@@ -74,14 +120,20 @@ std::vector<ReplicateJob> prepare_replicates(const ReplicateRequest& req, std::o
   if (req.replicates < 1) throw std::invalid_argument("replicates must be at least 1");
   const fs::path checkpoints = req.directory / "checkpoint";
   require_usable_run_directory(req.directory, req.resume, req.force);
+  if (req.resume && req.check_config) {
+    const fs::path config = req.directory / "config.toml";
+    if (!fs::exists(config) || read_text_file(config.string(), "configuration") != req.resolved_config)
+      throw std::invalid_argument(
+          "run directory " + req.directory.string() +
+          " was started with another configuration than this run's: it cannot be continued "
+          "as part of it");
+  }
   if (!req.resume) {
-    // A fresh run into an old directory: no earlier replicate may be mixed into this one's results.
-    fs::remove_all(checkpoints);
-    for (int k = 1; fs::exists(req.directory / fmt::format("replicate_{}", k)); ++k)
-      fs::remove_all(req.directory / fmt::format("replicate_{}", k));
+    clear_old_run(req.directory);
+    fs::create_directories(req.directory);
+    write_atomically(req.directory / "config.toml", {req.resolved_config});
   }
   fs::create_directories(checkpoints);
-  if (!req.resume) write_atomically(req.directory / "config.toml", {req.resolved_config});
   std::vector<ReplicateJob> jobs;
   for (int k = 1; k <= req.replicates; ++k) {
     ReplicateJob j;
@@ -130,56 +182,71 @@ void run_replicate_jobs(const fs::path& program, const std::vector<ReplicateJob>
   std::size_t next = 0, finished = 0;
   bool stopping = false;
   auto last_report = Clock::now();
-  while (next < pending.size() || !running.empty()) {
-    if (!stopping && stop_requested && stop_requested()) {
-      stopping = true;
-      for (const Child& c : running) ::kill(c.pid, SIGTERM);
-    }
-    while (!stopping && next < pending.size() &&
-           running.size() < static_cast<std::size_t>(std::max(1, max_jobs))) {
-      const ReplicateJob& j = pending[next];
-      Child c;
-      c.job = next++;
-      c.start = Clock::now();
-      c.pid = spawn(program, j.args, j.log_file);
-      log << fmt::format("{}: {} (seed {})\n", j.name, j.args.front() == "resume" ? "resumed" : "started",
-                         j.seed)
-          << std::flush;
-      running.push_back(c);
-    }
-    bool reaped = false;
-    for (std::size_t i = 0; i < running.size(); ++i) {
-      int status = 0;
-      const pid_t r = ::waitpid(running[i].pid, &status, WNOHANG);
-      if (r == 0 || (r < 0 && errno == EINTR)) continue;
-      const Child c = running[i];
-      const ReplicateJob& j = pending[c.job];
-      running.erase(running.begin() + static_cast<std::ptrdiff_t>(i--));
-      reaped = true;
-      const double seconds = std::chrono::duration<double>(Clock::now() - c.start).count();
-      if (r > 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-        write_atomically(j.done_marker, {"complete\n"});
-        ++finished;
-        log << fmt::format("{}: done in {} ({} of {} to run)\n", j.name, format_duration(seconds), finished,
-                           pending.size())
+  // Inherited as ignored, SIGCHLD would let the children be reaped unseen (waitpid: ECHILD).
+  std::signal(SIGCHLD, SIG_DFL);
+  try {
+    while (next < pending.size() || !running.empty()) {
+      if (!stopping && stop_requested && stop_requested()) {
+        stopping = true;
+        for (const Child& c : running) ::kill(c.pid, SIGTERM);
+        log << fmt::format("stopping: {} running replicate{} asked to write {} checkpoint{}\n",
+                           running.size(), running.size() == 1 ? "" : "s",
+                           running.size() == 1 ? "its" : "their", running.size() == 1 ? "" : "s")
             << std::flush;
-      } else if (!stopping) {
-        failures.push_back(fmt::format("{} failed ({}; see {})", j.name,
-                                       r > 0 ? exit_text(status) : std::string("lost"), j.log_file.string()));
-        log << failures.back() << '\n' << std::flush;
+      }
+      while (!stopping && next < pending.size() &&
+             running.size() < static_cast<std::size_t>(std::max(1, max_jobs))) {
+        const ReplicateJob& j = pending[next];
+        Child c;
+        c.job = next++;
+        c.start = Clock::now();
+        c.pid = spawn(program, j.args, j.log_file);
+        log << fmt::format("{}: {} (seed {})\n", j.name, j.args.front() == "resume" ? "resumed" : "started",
+                           j.seed)
+            << std::flush;
+        running.push_back(c);
+      }
+      bool reaped = false;
+      for (std::size_t i = 0; i < running.size(); ++i) {
+        int status = 0;
+        const pid_t r = ::waitpid(running[i].pid, &status, WNOHANG);
+        if (r == 0 || (r < 0 && errno == EINTR)) continue;
+        const Child c = running[i];
+        const ReplicateJob& j = pending[c.job];
+        running.erase(running.begin() + static_cast<std::ptrdiff_t>(i--));
+        reaped = true;
+        const double seconds = std::chrono::duration<double>(Clock::now() - c.start).count();
+        if (r > 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+          write_atomically(j.done_marker, {"complete\n"});
+          ++finished;
+          log << fmt::format("{}: done in {} ({} of {} to run)\n", j.name, format_duration(seconds), finished,
+                             pending.size())
+              << std::flush;
+        } else if (!(stopping && r > 0 && WIFEXITED(status) && WEXITSTATUS(status) == 128 + SIGTERM)) {
+          failures.push_back(fmt::format("{} failed ({}; see {})", j.name,
+                                         r > 0 ? exit_text(status) : std::string("lost"),
+                                         j.log_file.string()));
+          log << failures.back() << '\n' << std::flush;
+        }
+      }
+      if (!reaped) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      if (!quiet && Clock::now() - last_report > std::chrono::minutes(5) && !running.empty()) {
+        last_report = Clock::now();
+        log << fmt::format("replicates: {} running, {} done, {} waiting, {} elapsed\n", running.size(),
+                           finished, pending.size() - next,
+                           format_duration(std::chrono::duration<double>(last_report - t0).count()))
+            << std::flush;
       }
     }
-    if (!reaped) std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    if (!quiet && Clock::now() - last_report > std::chrono::minutes(5) && !running.empty()) {
-      last_report = Clock::now();
-      log << fmt::format("replicates: {} running, {} done, {} waiting, {} elapsed\n", running.size(),
-                         finished, pending.size() - next,
-                         format_duration(std::chrono::duration<double>(last_report - t0).count()))
-          << std::flush;
-    }
+  } catch (...) {
+    // Never leave children running unsupervised (a failed fork or a full disk here).
+    std::vector<pid_t> pids;
+    for (const Child& c : running) pids.push_back(c.pid);
+    stop_and_wait(pids);
+    throw;
   }
-  if (stopping) throw Interrupted("interrupted: every running replicate wrote its checkpoint");
   if (!failures.empty()) throw std::runtime_error(failures.front());
+  if (stopping) throw Interrupted("stopped; the replicates that were running wrote their checkpoints");
 }
 
 ReplicateOutcome run_replicates(const ReplicateRequest& req, std::ostream& log) {
@@ -215,7 +282,11 @@ ReplicateOutcome summarise_replicate_directory(const ReplicateRequest& req, std:
                        missing_total == 1 ? "" : "s");
     return out;
   }
-  out.summary = summarise_replicates(series);
+  try {
+    out.summary = summarise_replicates(series);
+  } catch (const std::invalid_argument& e) {  // not the request's fault: the runs' results
+    throw std::runtime_error(req.directory.string() + ": " + e.what());
+  }
   out.table = true;
   const std::string md = replicate_table_markdown(out.summary);
   write_atomically(req.directory / "table3.md", {"# Direct shear series, replicates\n\n" + md});

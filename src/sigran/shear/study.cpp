@@ -173,6 +173,7 @@ std::vector<StudyPointResult> run_study(const StudyRequest& req, std::ostream& l
     r.checkpoint_minutes = req.checkpoint_minutes;
     r.resume = fs::is_directory(r.directory / "checkpoint");  // a point begun before a stop
     r.force = !r.resume;
+    r.check_config = true;  // and begun with this point's configuration
     r.quiet = true;
     r.plot_script = req.series_plot_script;
     for (ReplicateJob& j : prepare_replicates(r, log)) jobs.push_back(std::move(j));
@@ -235,11 +236,24 @@ std::string study_csv(const std::vector<StudyPointResult>& results) {
 
 std::string study_markdown(const std::vector<StudyPointResult>& results, const std::string& title) {
   std::ostringstream md;
+  // Two points of n replicates each differ at the 95 % level (two-sided t test, 2n - 2 degrees of
+  // freedom) when |mean - ref| / pooled sd exceeds t sqrt(2 / n).
+  const std::size_t n = results.empty() || results.front().summary.rows.empty()
+                            ? 0
+                            : results.front().summary.rows.front().ratio.n;
+  static const double kT975[] = {0, 12.71, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228};
+  const std::size_t df = n >= 2 ? 2 * n - 2 : 0;
+  const double t = df == 0 ? 0.0 : df <= 10 ? kT975[df] : df <= 20 ? 2.086 : df <= 30 ? 2.042 : 1.96;
   md << "# Study " << title
      << "\n\nEvery number is the mean ± standard deviation over the point's replicates. Below each sweep's "
         "table, each point's shift from the sweep's reference in units of the pooled standard deviation, "
-        "(mean - reference) / sqrt((sd^2 + sd_ref^2) / 2): a shift within about ±1.5 is not resolved by 3 "
-        "replicates.\n";
+        "(mean - reference) / sqrt((sd^2 + sd_ref^2) / 2)";
+  if (df > 0)
+    md << fmt::format(
+        ": with {} replicates a point, a shift beyond ±{:.1f} is resolved at the 95 % level "
+        "(two-sided t test, {} degrees of freedom), a smaller one is not",
+        n, t * std::sqrt(2.0 / static_cast<double>(n)), df);
+  md << ".\n";
   auto shift = [](const Spread& a, const Spread& ref) {
     const double pooled = std::sqrt(0.5 * (a.sd * a.sd + ref.sd * ref.sd));
     return pooled > 0.0 ? fmt::format("{:+.1f}", (a.mean - ref.mean) / pooled) : std::string("–");
@@ -266,9 +280,13 @@ std::string study_markdown(const std::vector<StudyPointResult>& results, const s
        << key << " | σ_n | τ_max/σ_n | φ'_max | ψ_max | φ'_cv |\n|---|---|---|---|---|---|\n";
     for (std::size_t k = first; k < last; ++k) {
       if (&results[k] == ref) continue;
-      for (std::size_t j = 0; j < results[k].summary.rows.size() && j < ref->summary.rows.size(); ++j) {
-        const ReplicateRow& a = results[k].summary.rows[j];
-        const ReplicateRow& b = ref->summary.rows[j];
+      for (const ReplicateRow& a : results[k].summary.rows) {
+        const auto match =
+            std::find_if(ref->summary.rows.begin(), ref->summary.rows.end(), [&](const ReplicateRow& x) {
+              return std::abs(x.normal_stress_pa - a.normal_stress_pa) <= 1e-9 * a.normal_stress_pa;
+            });
+        if (match == ref->summary.rows.end()) continue;  // the reference has no test at this stress
+        const ReplicateRow& b = *match;
         md << fmt::format("| {} | {:g} kPa | {} | {} | {} | {} |\n", results[k].point.value,
                           a.normal_stress_pa / 1e3, shift(a.ratio, b.ratio),
                           shift(a.phi_max_deg, b.phi_max_deg), shift(a.psi_max_deg, b.psi_max_deg),
