@@ -31,10 +31,25 @@ constexpr std::string_view kRootKeys[] = {"study"};
 // Keys that a point cannot sweep: the study sets them itself.
 constexpr std::string_view kReservedKeys[] = {"test.replicates", "test.jobs", "output.directory"};
 
-// A value as TOML text, numbers in their shortest round-trip form (5e-4, not 0.00050000000000000001).
+// A value as TOML text, numbers in a short round-trip form (0.0005, not 0.00050000000000000001).
 std::string toml_text(const toml::node& n) {
   if (const auto* d = n.as_floating_point()) {
-    std::string text = fmt::format("{}", d->get());
+    const double x = d->get();
+    std::string text = fmt::format("{}", x);
+    // The plain form (0.00025) unless it is long (68900000000): then the shortest exponent form that
+    // reads back as x (6.89e10).
+    if (std::isfinite(x) && x != 0.0 && text.size() > 8)
+      for (int digits = 0; digits < 17; ++digits) {
+        std::string e = fmt::format("{:.{}e}", x, digits);
+        if (std::strtod(e.c_str(), nullptr) != x) continue;
+        const std::size_t at = e.find('e');
+        std::string exponent = e.substr(at + 1);
+        const bool negative = exponent.front() == '-';
+        exponent.erase(0, exponent.find_first_not_of("+-0"));
+        e = e.substr(0, at) + "e" + (negative ? "-" : "") + (exponent.empty() ? "0" : exponent);
+        if (e.size() < text.size()) text = e;
+        break;
+      }
     if (text.find_first_of(".eEn") == std::string::npos) text += ".0";  // stays a float in TOML
     return text;
   }
