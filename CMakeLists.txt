@@ -46,6 +46,8 @@ add_executable(sigran_cli apps/sigran.cpp)
 set_target_properties(sigran_cli PROPERTIES OUTPUT_NAME sigran)
 target_include_directories(sigran_cli PRIVATE ${CLI11_INCLUDE_DIR})
 target_link_libraries(sigran_cli PRIVATE sigran sigran_warnings)
+# Where the plotting scripts are when the program runs from elsewhere (a copy in /tmp for a long run).
+target_compile_definitions(sigran_cli PRIVATE SIGRAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 if(SIGRAN_BUILD_TESTS)
   enable_testing()

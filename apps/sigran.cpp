@@ -134,6 +134,12 @@ std::string find_plot_script(const std::string& program) {
        dir = dir.parent_path())
     if (std::filesystem::exists(dir / "scripts" / "plot_direct_shear.py"))
       return (dir / "scripts" / "plot_direct_shear.py").string();
+#ifdef SIGRAN_SOURCE_DIR
+  // A copy of the program run from elsewhere: the source tree it was built from.
+  const std::filesystem::path built_from =
+      std::filesystem::path(SIGRAN_SOURCE_DIR) / "scripts" / "plot_direct_shear.py";
+  if (std::filesystem::exists(built_from)) return built_from.string();
+#endif
   return {};
 }
 

@@ -171,8 +171,9 @@ std::vector<ReplicateJob> prepare_replicates(const ReplicateRequest& req, std::o
   return jobs;
 }
 
-void run_replicate_jobs(const fs::path& program, const std::vector<ReplicateJob>& pending, int max_jobs,
-                        const std::function<bool()>& stop_requested, bool quiet, std::ostream& log) {
+std::vector<std::string> run_replicate_jobs(const fs::path& program, const std::vector<ReplicateJob>& pending,
+                                            int max_jobs, const std::function<bool()>& stop_requested,
+                                            bool quiet, std::ostream& log, bool throw_on_failure) {
   const auto t0 = Clock::now();
   log << fmt::format("{} replicate{} to run, {} at a time\n", pending.size(), pending.size() == 1 ? "" : "s",
                      std::min<std::size_t>(pending.size(), static_cast<std::size_t>(std::max(1, max_jobs))))
@@ -245,8 +246,9 @@ void run_replicate_jobs(const fs::path& program, const std::vector<ReplicateJob>
     stop_and_wait(pids);
     throw;
   }
-  if (!failures.empty()) throw std::runtime_error(failures.front());
+  if (!failures.empty() && (throw_on_failure || stopping)) throw std::runtime_error(failures.front());
   if (stopping) throw Interrupted("stopped; the replicates that were running wrote their checkpoints");
+  return failures;
 }
 
 ReplicateOutcome run_replicates(const ReplicateRequest& req, std::ostream& log) {
@@ -267,8 +269,14 @@ ReplicateOutcome summarise_replicate_directory(const ReplicateRequest& req, std:
   std::vector<ShearResult> all;
   std::vector<std::string> curves;
   std::size_t missing_total = 0;
+  std::string left_out;
   for (int k = 1; k <= req.replicates; ++k) {
     const fs::path dir = req.directory / fmt::format("replicate_{}", k);
+    if (req.leave_out_failed &&
+        !fs::exists(req.directory / "checkpoint" / fmt::format("replicate_{}.done", k))) {
+      left_out += fmt::format("{}{} (see replicate_{}.log)", left_out.empty() ? "" : ", ", k, k);
+      continue;  // it failed: the statistics are of the others, and say so
+    }
     std::size_t missing = 0;
     series.push_back(read_series_results(dir, req.normal_stresses, missing));
     missing_total += missing;
@@ -277,18 +285,25 @@ ReplicateOutcome summarise_replicate_directory(const ReplicateRequest& req, std:
       curves.push_back(fmt::format("replicate_{}/test_{}/shear.csv", k, stress_label(r.normal_stress_pa)));
     }
   }
-  if (missing_total > 0) {
-    log << fmt::format("{} test{} without a reduction (shear.max_steps): no table\n", missing_total,
-                       missing_total == 1 ? "" : "s");
+  if (missing_total > 0 || series.empty()) {
+    log << (series.empty() ? std::string("no replicate completed: no table\n")
+                           : fmt::format("{} test{} without a reduction (shear.max_steps): no table\n",
+                                         missing_total, missing_total == 1 ? "" : "s"));
     return out;
   }
+  out.left_out = left_out;
   try {
     out.summary = summarise_replicates(series);
   } catch (const std::invalid_argument& e) {  // not the request's fault: the runs' results
     throw std::runtime_error(req.directory.string() + ": " + e.what());
   }
   out.table = true;
-  const std::string md = replicate_table_markdown(out.summary);
+  const std::string md = (left_out.empty() ? std::string()
+                                           : "**Left out, failed: replicate " + left_out +
+                                                 "; the statistics and the numbering below are "
+                                                 "of the other " +
+                                                 std::to_string(series.size()) + ".**\n\n") +
+                         replicate_table_markdown(out.summary);
   write_atomically(req.directory / "table3.md", {"# Direct shear series, replicates\n\n" + md});
   write_atomically(req.directory / "table3.csv", {replicate_table_csv(out.summary)});
   write_atomically(req.directory / "replicates.json", {replicate_table_json(out.summary)});

@@ -28,13 +28,17 @@ struct ReplicateRequest {
   // On resume, refuse a directory whose config.toml is not resolved_config (a study's or calibration's
   // point, whose configuration is computed anew: a mismatch is another run's directory).
   bool check_config = false;
+  // The statistics of the replicates that completed, the others named as left out (a study); false: all
+  // must have completed.
+  bool leave_out_failed = false;
   std::string plot_script;               // "" = no figures
   std::function<bool()> stop_requested;  // polled while the children run: true stops them (checkpointed)
 };
 
 struct ReplicateOutcome {
   ReplicateSummary summary;
-  bool table = false;  // every replicate ran its tests to the end (no smoke-test truncation)
+  bool table = false;    // every replicate ran its tests to the end (no smoke-test truncation)
+  std::string left_out;  // the failed replicates left out of the statistics ("" when none)
   double wall_seconds = 0.0;
 };
 
@@ -53,9 +57,12 @@ struct ReplicateJob {
 // checkpoints, and throws Interrupted; a failed child throws std::runtime_error once the others end);
 // reads the replicates' reductions and writes the directory's tables and figures.
 std::vector<ReplicateJob> prepare_replicates(const ReplicateRequest& request, std::ostream& log);
-void run_replicate_jobs(const std::filesystem::path& program, const std::vector<ReplicateJob>& jobs,
-                        int max_jobs, const std::function<bool()>& stop_requested, bool quiet,
-                        std::ostream& log);
+// Returns the failures (one line each) when throw_on_failure is false (a study: a point's statistics
+// are then of its other replicates).
+std::vector<std::string> run_replicate_jobs(const std::filesystem::path& program,
+                                            const std::vector<ReplicateJob>& jobs, int max_jobs,
+                                            const std::function<bool()>& stop_requested, bool quiet,
+                                            std::ostream& log, bool throw_on_failure = true);
 ReplicateOutcome summarise_replicate_directory(const ReplicateRequest& request, std::ostream& log);
 
 // Runs (or, with resume, continues) the replicates into directory/replicate_<k>/ (each a complete series

@@ -189,6 +189,7 @@ std::vector<StudyPointResult> run_study(const StudyRequest& req, std::ostream& l
     r.resume = fs::is_directory(r.directory / "checkpoint");  // a point begun before a stop
     r.force = !r.resume;
     r.check_config = true;  // and begun with this point's configuration
+    r.leave_out_failed = true;
     r.quiet = true;
     r.plot_script = req.series_plot_script;
     for (ReplicateJob& j : prepare_replicates(r, log)) jobs.push_back(std::move(j));
@@ -197,7 +198,10 @@ std::vector<StudyPointResult> run_study(const StudyRequest& req, std::ostream& l
   log << fmt::format("study {}: {} points, {} replicate runs\n", req.study.name, req.study.points.size(),
                      jobs.size())
       << std::flush;
-  run_replicate_jobs(req.program, jobs, req.jobs, req.stop_requested, req.quiet, log);
+  // A replicate that fails (a guard trips) does not void the study: its point's statistics are of the
+  // others, and say so.
+  const std::vector<std::string> failures =
+      run_replicate_jobs(req.program, jobs, req.jobs, req.stop_requested, req.quiet, log, false);
   std::vector<StudyPointResult> results;
   for (std::size_t k = 0; k < req.study.points.size(); ++k) {
     const StudyPoint& p = req.study.points[k];
@@ -207,7 +211,7 @@ std::vector<StudyPointResult> run_study(const StudyRequest& req, std::ostream& l
     if (!out.table)
       throw std::runtime_error("point " + p.label +
                                ": a test was cut short (shear.max_steps): no statistics");
-    results.push_back({p, out.summary});
+    results.push_back({p, out.summary, out.left_out});
     log << fmt::format("point {}/{}: {} = {}\n", k + 1, req.study.points.size(), p.key, p.value);
     for (const ReplicateRow& row : out.summary.rows)
       log << fmt::format(
@@ -217,6 +221,8 @@ std::vector<StudyPointResult> run_study(const StudyRequest& req, std::ostream& l
           row.psi_max_deg.mean, row.psi_max_deg.sd, row.phi_cv_deg.mean, row.phi_cv_deg.sd);
   }
   log << std::flush;
+  for (const std::string& f : failures)
+    log << "warning: " << f << "; its point's statistics are of the other replicates\n";
   write_atomically(req.directory / "study.csv", {study_csv(results)});
   write_atomically(req.directory / "study.md", {study_markdown(results, req.study.name)});
   if (!req.plot_script.empty()) {
@@ -291,6 +297,11 @@ std::string study_markdown(const std::vector<StudyPointResult>& results, const s
             results[k].point.value, row.normal_stress_pa / 1e3, row.ratio.n, row.ratio.mean, row.ratio.sd,
             row.phi_max_deg.mean, row.phi_max_deg.sd, row.psi_max_deg.mean, row.psi_max_deg.sd,
             row.phi_cv_deg.mean, row.phi_cv_deg.sd, row.at_constant_volume, row.replicates.size());
+    for (std::size_t k = first; k < last; ++k)
+      if (!results[k].left_out.empty())
+        md << "\n"
+           << key << " = " << results[k].point.value << ": left out, failed: replicate "
+           << results[k].left_out << ".\n";
     md << "\nShift from " << key << " = " << ref->point.value << " in pooled standard deviations:\n\n| "
        << key << " | σ_n | τ_max/σ_n | φ'_max | ψ_max | φ'_cv |\n|---|---|---|---|---|---|\n";
     for (std::size_t k = first; k < last; ++k) {

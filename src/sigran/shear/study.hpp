@@ -70,6 +70,7 @@ struct StudyRequest {
 struct StudyPointResult {
   StudyPoint point;
   ReplicateSummary summary;
+  std::string left_out;  // replicates that failed and are not in the statistics ("" when none)
 };
 
 // Runs every point's replicates into directory/<label>/ (resumable point by point), then writes
