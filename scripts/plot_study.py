@@ -69,7 +69,8 @@ def main():
                 xs = [position[r["value"]] for r in pts]
                 ys = [float(r[f"{quantity}_mean"]) for r in pts]
                 es = [float(r[f"{quantity}_sd"]) for r in pts]
-                n = pts[0]["replicates"]
+                ns = sorted({int(r["replicates"]) for r in pts})
+                n = str(ns[0]) if len(ns) == 1 else f"{ns[0]}-{ns[-1]}"
                 ax.errorbar(xs, ys, yerr=es, fmt="o-", color=f"C{k}", capsize=3, lw=1,
                             label=f"{stress:g} kPa (n = {n})")
             ax.set_ylabel(label)
