@@ -53,6 +53,17 @@ for name, key, values, extra, expect in (
     if os.path.exists(out):
         fail(f"{name}: {out} was created by a refused study")
 
+# A value may set several keys together (the full box with its walls): checked, labelled, not run here.
+study = os.path.join(WORK, "walls.toml")
+write_study(study, "box.width", "[0.02, {box.width = 0.055, box.periodic_width = false}]")
+dry = subprocess.run([SIGRAN, "study", study, "--dry-run"], capture_output=True, text=True, timeout=60)
+if dry.returncode != 0 or "box.periodic_width=false_box.width=0.055" not in dry.stderr:
+    fail(f"a table of keys as a value: exit {dry.returncode}, stderr {dry.stderr!r}")
+write_study(study, "box.width", "[{box.width = 0.055, test.replicates = 2}]")
+dry = subprocess.run([SIGRAN, "study", study, "--dry-run"], capture_output=True, text=True, timeout=60)
+if dry.returncode != 2 or "test.replicates is set by the study itself" not in dry.stderr:
+    fail(f"a reserved key in a table value: exit {dry.returncode}, stderr {dry.stderr!r}")
+
 study = os.path.join(WORK, "rate.toml")
 write_study(study, "shear.inertial_number", "[1e-3, 2e-3]")
 out = os.path.join(WORK, "rate_run")

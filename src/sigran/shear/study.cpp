@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 #include <ostream>
 #include <set>
 #include <sstream>
@@ -127,7 +128,41 @@ StudyConfig load_study(const std::string& path) {
     const toml::array* values = s.raw()["values"].as_array();
     s.require("values", values != nullptr && !values->empty(),
               "must be a non-empty array of the key's values");
-    for (const toml::node& v : *values) sw.values.push_back(toml_text(v));
+    // A value is one TOML value of the key, or a table of keys set together (the full box with its
+    // walls: {box.width = 0.055, box.periodic_width = false}).
+    std::vector<std::vector<std::string>> settings;
+    std::vector<std::string> labels_of;
+    for (const toml::node& v : *values) {
+      std::vector<std::pair<std::string, std::string>> leaves;
+      if (const toml::table* table = v.as_table()) {
+        std::function<void(const toml::table&, const std::string&)> flatten = [&](const toml::table& tb,
+                                                                                  const std::string& prefix) {
+          for (const auto& [k, node] : tb) {
+            const std::string name = prefix + std::string(k.str());
+            if (const toml::table* sub = node.as_table())
+              flatten(*sub, name + ".");
+            else
+              leaves.emplace_back(name, toml_text(node));
+          }
+        };
+        flatten(*table, "");
+        s.require("values", !leaves.empty(), "a table of keys must set at least one key");
+      } else {
+        leaves.emplace_back(sw.key, toml_text(v));
+      }
+      std::vector<std::string> set;
+      std::string text, label;
+      for (const auto& [k, value] : leaves) {
+        for (std::string_view reserved : kReservedKeys)
+          s.require("values", k != reserved, k + " is set by the study itself");
+        set.push_back(k + "=" + value);
+        text += (text.empty() ? "" : ", ") + k + " = " + value;
+        label += (label.empty() ? "" : "_") + k + "=" + value;
+      }
+      sw.values.push_back(v.is_table() ? "{" + text + "}" : leaves.front().second);
+      settings.push_back(std::move(set));
+      labels_of.push_back(safe_label(label));
+    }
     sw.reference = 0;
     if (s.has("reference")) {
       const std::string ref = toml_text(*s.raw().get("reference"));
@@ -135,16 +170,17 @@ StudyConfig load_study(const std::string& path) {
       s.require("reference", at != sw.values.end(), "must be one of the sweep's values, got " + ref);
       sw.reference = static_cast<std::size_t>(at - sw.values.begin());
     }
-    for (const std::string& value : sw.values) {
+    for (std::size_t j = 0; j < sw.values.size(); ++j) {
+      const std::string& value = sw.values[j];
       StudyPoint p;
       p.sweep = i;
       p.key = sw.key;
       p.value = value;
-      p.label = safe_label(sw.key + "=" + value);
+      p.label = labels_of[j];
       p.reference = sw.values[sw.reference] == value;
       s.require("values", labels.insert(p.label).second, "value " + value + " appears twice for " + sw.key);
       std::vector<std::string> overrides = c.common_overrides;
-      overrides.push_back(sw.key + "=" + value);
+      overrides.insert(overrides.end(), settings[j].begin(), settings[j].end());
       overrides.push_back("test.replicates=" + std::to_string(c.replicates));
       ShearSeriesConfig point;
       try {

@@ -26,9 +26,11 @@ namespace sigran {
 //   values = [1e-3, 5e-4]
 //   reference = 1e-3                   # the value the others are compared with (default the first)
 struct StudySweep {
-  std::string key;                  // "section.key" of the direct shear configuration
-  std::vector<std::string> values;  // TOML text of each value, as written after "key="
-  std::size_t reference = 0;        // the value the others are compared with (default the first)
+  std::string key;  // "section.key" of the direct shear configuration
+  // TOML text of each value, as written after "key=", or "{k1 = v1, k2 = v2}" for a table of keys set
+  // together.
+  std::vector<std::string> values;
+  std::size_t reference = 0;  // the value the others are compared with (default the first)
 };
 struct StudyPoint {
   std::size_t sweep = 0;  // index into sweeps
