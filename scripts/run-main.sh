@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job of the README: installs missing Debian packages (as root), builds the release preset and
-# runs the quick default direct shear series (50, 200, 400 kPa; examples/direct_shear_quick.toml, about
-# 15 minutes on 2 cores) into a new run directory under runs/ (never over an earlier one).
+# runs the quick default direct shear series (50, 200, 400 kPa, six replicates; examples/direct_shear_quick.toml,
+# about 10 minutes on 2 cores with the build) into a new run directory under runs/ (never over an earlier one).
 # Extra arguments go to `sigran shear` (e.g. --threads 1, --set shear.displacement=4e-3).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,4 +10,4 @@ cmake --preset release >/dev/null
 cmake --build --preset release -j "$(nproc)" --target sigran_cli
 out="runs/direct_shear_quick-$(date +%Y%m%d-%H%M%S)"
 build/release/sigran shear examples/direct_shear_quick.toml --out "$out" "$@"
-echo "results in $out: table3.md, summary.json, figure2_stress_ratio_dilation.png, figure3_failure_envelope.png; per test, micro/ (states.pvd for ParaView, band.csv, fabric.csv, energy_budget.csv, PNGs)"
+echo "results in $out: table3.md (mean and spread over the replicates), replicates.json, figure2_stress_ratio_dilation.png, figure3_failure_envelope.png; each replicate in replicate_<k>/, its tests' micro/ in replicate_<k>/test_<stress>kPa/micro/ (states.pvd for ParaView, band.csv, fabric.csv, energy_budget.csv, PNGs)"
