@@ -93,16 +93,18 @@ add_test(NAME cli.shear_bad_override_exits_2
                  ${SIGRAN_CLI_SCRIPT})
 # A smoke test stopped by shear.max_steps: a small sample is prepared, consolidated and sheared for 50
 # steps; the run ends cleanly (exit 0) with its curve and a result marked truncated.
+# The tiny runs here and in cli/*.py pin the quick example's slice width and stiffness (box.width,
+# grain.youngs_modulus), so that they stay tiny whatever the example's defaults become.
 # The explicit dashpot at 0.2 of the Rayleigh step with the paper's beta = 1 in a sheared sample: unstable,
 # and the series says so (a negative damping book) rather than reporting its numbers silently.
 add_test(NAME cli.shear_unstable_explicit_damping_warns
          COMMAND ${SIGRAN_CLI_CHECK}
-                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.displacement=5e-4;--set;micro.enabled=false;--set;contact.damping_integration=explicit;--set;test.normal_stresses=[400e3]"
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.width=0.01;--set;grain.youngs_modulus=5e8;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.displacement=5e-4;--set;micro.enabled=false;--set;contact.damping_integration=explicit;--set;test.normal_stresses=[400e3]"
                  -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_unstable_explicit
                  "-DSTDOUT_REGEX=warning: 400kPa: the damping book is negative" ${SIGRAN_CLI_SCRIPT})
 add_test(NAME cli.shear_smoke_max_steps
          COMMAND ${SIGRAN_CLI_CHECK}
-                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.max_steps=50;--set;test.normal_stresses=[100e3]"
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.width=0.01;--set;grain.youngs_modulus=5e8;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.max_steps=50;--set;test.normal_stresses=[100e3]"
                  -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_smoke
                  -DCHECK_FILE=test_100kPa/result.json -DMIN_LINES=5 "-DSTDOUT_REGEX=stopped after 50 shearing steps"
                  ${SIGRAN_CLI_SCRIPT})
@@ -111,7 +113,7 @@ set_tests_properties(cli.shear_smoke_max_steps PROPERTIES ENVIRONMENT "OMP_NUM_T
 # history of the one window is in consolidation.csv.
 add_test(NAME cli.shear_smoke_consolidation_cut_short
          COMMAND ${SIGRAN_CLI_CHECK}
-                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.max_steps=50;--set;consolidation.max_steps=2000;--set;test.normal_stresses=[100e3]"
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.width=0.01;--set;grain.youngs_modulus=5e8;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.max_steps=50;--set;consolidation.max_steps=2000;--set;test.normal_stresses=[100e3]"
                  -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_smoke_cut_short
                  -DCHECK_FILE=test_100kPa/consolidation.csv -DMIN_LINES=2
                  "-DSTDOUT_REGEX=consolidation cut short \\(consolidation.max_steps\\)"
@@ -140,7 +142,7 @@ endif()
 set(SIGRAN_MICRO_RUN ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/shear_micro)
 add_test(NAME cli.shear_micro_small_run
          COMMAND ${SIGRAN_CLI_CHECK}
-                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.displacement=1.5e-3;--set;test.normal_stresses=[100e3]"
+                 "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--quiet;--replicates;1;--set;box.width=0.01;--set;grain.youngs_modulus=5e8;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;shear.displacement=1.5e-3;--set;test.normal_stresses=[100e3]"
                  -DEXPECT=0 -DOUT=${SIGRAN_MICRO_RUN} -DCHECK_FILE=test_100kPa/micro/band.csv -DMIN_LINES=7
                  "-DSTDOUT_REGEX=micro-scale states in" ${SIGRAN_CLI_SCRIPT})
 set_tests_properties(cli.shear_micro_small_run PROPERTIES FIXTURES_SETUP micro_run ENVIRONMENT "OMP_NUM_THREADS=1")

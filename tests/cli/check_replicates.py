@@ -16,7 +16,7 @@ import sys
 import time
 
 SIGRAN, CONFIG, WORK = sys.argv[1:4]
-TINY = ["--set", "box.length=0.02", "--set", "box.lower_height=0.006", "--set", "sample.height=0.012",
+TINY = ["--set", "box.width=0.01", "--set", "grain.youngs_modulus=5e8", "--set", "box.length=0.02", "--set", "box.lower_height=0.006", "--set", "sample.height=0.012",
         "--set", "shear.displacement=1.5e-3", "--set", "test.normal_stresses=[50e3,100e3]",
         "--set", "micro.enabled=false"]
 

@@ -17,7 +17,7 @@ import subprocess
 import sys
 import time
 
-SETS = ["test.replicates=1", "box.length=0.02", "box.lower_height=0.006", "sample.height=0.012", "shear.displacement=0.6e-3",
+SETS = ["test.replicates=1", "box.width=0.01", "grain.youngs_modulus=5e8", "box.length=0.02", "box.lower_height=0.006", "sample.height=0.012", "shear.displacement=0.6e-3",
         "test.normal_stresses=[100e3, 150e3]"]
 COMPARED = ["test_100kPa/shear.csv", "test_150kPa/shear.csv", "test_100kPa/micro/band.csv",
             "test_150kPa/micro/fabric.csv", "table3.csv"]

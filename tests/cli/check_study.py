@@ -26,7 +26,7 @@ def write_study(path, key, values, extra=""):
         f.write(f"""[study]
 base = "{base}"
 replicates = 2
-set = ["box.length=0.02", "box.lower_height=0.006", "sample.height=0.012", "shear.displacement=1.5e-3",
+set = ["box.width=0.01", "grain.youngs_modulus=5e8", "box.length=0.02", "box.lower_height=0.006", "sample.height=0.012", "shear.displacement=1.5e-3",
        "test.normal_stresses=[100e3]", "micro.enabled=false"]
 [[study.sweep]]
 key = "{key}"
