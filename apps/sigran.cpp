@@ -19,10 +19,10 @@
 #include <thread>
 #include <vector>
 
+#include "sigran/analysis/direct_shear_analysis.hpp"
 #include "sigran/io/progress.hpp"
 #include "sigran/io/run_output.hpp"
 #include "sigran/io/scenario.hpp"
-#include "sigran/analysis/direct_shear_analysis.hpp"
 #include "sigran/shear/calibration.hpp"
 #include "sigran/shear/replicates.hpp"
 #include "sigran/shear/series.hpp"
@@ -88,25 +88,27 @@ int run(const std::string& file, std::vector<std::string> overrides, const std::
   const int n_threads = threads_in_use();
   const double particle_steps = static_cast<double>(steps) * static_cast<double>(sim.particles.size());
   if (!quiet)
-    fmt::print(stderr,
-               "sigran: {}: {} particles, {} walls, dt = {:.3g} s ({:.2f} of the Rayleigh step {:.3g} s), {} steps; "
-               "estimated {} on {} thread{} (assuming {:.0e} particle-steps/s per thread) -> {}\n",
-               sc.name, sim.particles.size(), sim.walls.size(), sim.time_step,
-               sim.rayleigh_limit() > 0.0 ? sim.time_step / sim.rayleigh_limit() : 0.0, sim.rayleigh_limit(), steps,
-               sigran::format_duration(particle_steps / (assumed_particle_steps_per_thread * n_threads)), n_threads,
-               n_threads == 1 ? "" : "s", assumed_particle_steps_per_thread, output->directory().string());
+    fmt::print(
+        stderr,
+        "sigran: {}: {} particles, {} walls, dt = {:.3g} s ({:.2f} of the Rayleigh step {:.3g} s), {} steps; "
+        "estimated {} on {} thread{} (assuming {:.0e} particle-steps/s per thread) -> {}\n",
+        sc.name, sim.particles.size(), sim.walls.size(), sim.time_step,
+        sim.rayleigh_limit() > 0.0 ? sim.time_step / sim.rayleigh_limit() : 0.0, sim.rayleigh_limit(), steps,
+        sigran::format_duration(particle_steps / (assumed_particle_steps_per_thread * n_threads)), n_threads,
+        n_threads == 1 ? "" : "s", assumed_particle_steps_per_thread, output->directory().string());
 
   try {
     sigran::Progress progress(steps, sim.time_step, sim.particles.size());
     const sigran::RunStats stats = sigran::run_scenario(sc, *output, quiet ? nullptr : &progress);
     if (!quiet) {
       const sigran::EnergyReport e = sc.simulation.energy_report();
-      fmt::print(stderr,
-                 "sigran: done: {} steps in {} ({:.3g} particle-steps/s on {} thread{}); energy closure {:.2e} J "
-                 "({:.2e} relative); results in {}\n",
-                 stats.steps, sigran::format_duration(stats.wall_seconds), stats.particle_steps_per_second,
-                 stats.threads, stats.threads == 1 ? "" : "s", e.closure_error(), e.relative_closure_error(),
-                 output->directory().string());
+      fmt::print(
+          stderr,
+          "sigran: done: {} steps in {} ({:.3g} particle-steps/s on {} thread{}); energy closure {:.2e} J "
+          "({:.2e} relative); results in {}\n",
+          stats.steps, sigran::format_duration(stats.wall_seconds), stats.particle_steps_per_second,
+          stats.threads, stats.threads == 1 ? "" : "s", e.closure_error(), e.relative_closure_error(),
+          output->directory().string());
     }
   } catch (const std::exception& e) {
     std::fputc('\n', stderr);
@@ -125,6 +127,43 @@ static_assert(std::atomic<int>::is_always_lock_free);
 extern "C" void on_stop_signal(int signal) {
   g_stop_signal.store(signal, std::memory_order_relaxed);
   std::signal(signal, SIG_DFL);
+}
+
+// This program's executable, which the replicates, studies and calibrations run as child processes.
+std::filesystem::path this_program(const std::string& argv0) {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::filesystem::absolute(argv0) : self;
+}
+
+// SIGINT, SIGTERM and SIGHUP (a closed terminal) stop a long command, which then checkpoints.
+void stop_on_signals() {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) std::signal(sig, on_stop_signal);
+}
+
+// A long command's body as an exit status: 2 for an unusable request, 1 for a failure while it ran,
+// 128 + the signal when stopped, after saying how to continue (`continue_with`). `progress_open`: a
+// progress line may be unfinished on stderr.
+template <class Body>
+int run_command(Body&& body, const std::string& continue_with, bool progress_open = false) {
+  try {
+    return body();
+  } catch (const sigran::ConfigError& e) {
+    error_line(e.what());
+    return 2;
+  } catch (const sigran::Interrupted& e) {
+    if (progress_open) std::fputc('\n', stderr);
+    fmt::print(stderr, "sigran: {}; continue with: {}\n", e.what(), continue_with);
+    const int signal = g_stop_signal.load();
+    return 128 + (signal != 0 ? signal : SIGINT);
+  } catch (const std::invalid_argument& e) {
+    error_line(e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    if (progress_open) std::fputc('\n', stderr);
+    error_line(e.what());
+    return 1;
+  }
 }
 
 // The plotting script ships beside the program's source tree: <repo>/scripts, the binary in <repo>/build/*.
@@ -148,9 +187,7 @@ std::string find_plot_script(const std::string& program) {
 int shear_replicates(const std::string& file, const sigran::ShearSeriesConfig& cfg, bool force, bool quiet,
                      bool dry_run, const std::string& program, bool resume, double checkpoint_minutes) {
   sigran::ReplicateRequest req;
-  std::error_code ec;
-  req.program = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) req.program = std::filesystem::absolute(program);
+  req.program = this_program(program);
   req.directory = cfg.output_directory;
   req.resolved_config = sigran::format_toml(cfg.resolved, sigran::shear_config_schema());
   req.normal_stresses = cfg.normal_stresses;
@@ -166,41 +203,32 @@ int shear_replicates(const std::string& file, const sigran::ShearSeriesConfig& c
   req.quiet = quiet;
   req.plot_script = find_plot_script(program);
   req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
-  std::signal(SIGHUP, on_stop_signal);  // a closed terminal: stop and checkpoint too
-  try {
-    const sigran::SeriesEstimate est = sigran::estimate_series(
-        cfg.spec, cfg.normal_stresses, assumed_particle_steps_per_thread * req.threads_per_job);
-    const int rounds = (cfg.replicates + req.jobs - 1) / req.jobs;
-    fmt::print(stderr,
-               "sigran: {}: {} replicates of a direct shear series ({} particles each), {} at a time on {} "
-               "thread{} each; estimated {} -> {}\n",
-               cfg.name, cfg.replicates, est.particles, req.jobs, req.threads_per_job,
-               req.threads_per_job == 1 ? "" : "s", sigran::format_duration(rounds * est.seconds),
-               req.directory.string());
-    const double available = sigran::available_memory_bytes();
-    if (available > 0.0 && req.jobs * est.memory_bytes > 0.9 * available)
-      throw std::invalid_argument(
-          fmt::format("{}: {} replicate processes need about {:.3g} GB of memory and this machine has {:.3g} "
-                      "GB available: "
-                      "fewer at a time (test.jobs), or fewer particles",
-                      file, req.jobs, req.jobs * est.memory_bytes / 1e9, available / 1e9));
-    if (dry_run) return 0;
-    const sigran::ReplicateOutcome out = sigran::run_replicates(req, std::cout);
-    (void)out;
-  } catch (const sigran::Interrupted& e) {
-    fmt::print(stderr, "sigran: {}; continue with: sigran resume {}\n", e.what(), req.directory.string());
-    const int signal = g_stop_signal.load();
-    return 128 + (signal != 0 ? signal : SIGINT);
-  } catch (const std::invalid_argument& e) {
-    error_line(e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    error_line(e.what());
-    return 1;
-  }
-  return 0;
+  stop_on_signals();
+  return run_command(
+      [&] {
+        const sigran::SeriesEstimate est = sigran::estimate_series(
+            cfg.spec, cfg.normal_stresses, assumed_particle_steps_per_thread * req.threads_per_job);
+        const int rounds = (cfg.replicates + req.jobs - 1) / req.jobs;
+        fmt::print(
+            stderr,
+            "sigran: {}: {} replicates of a direct shear series ({} particles each), {} at a time on {} "
+            "thread{} each; estimated {} -> {}\n",
+            cfg.name, cfg.replicates, est.particles, req.jobs, req.threads_per_job,
+            req.threads_per_job == 1 ? "" : "s", sigran::format_duration(rounds * est.seconds),
+            req.directory.string());
+        const double available = sigran::available_memory_bytes();
+        if (available > 0.0 && req.jobs * est.memory_bytes > 0.9 * available)
+          throw std::invalid_argument(fmt::format(
+              "{}: {} replicate processes need about {:.3g} GB of memory and this machine has {:.3g} "
+              "GB available: "
+              "fewer at a time (test.jobs), or fewer particles",
+              file, req.jobs, req.jobs * est.memory_bytes / 1e9, available / 1e9));
+        if (dry_run) return 0;
+        const sigran::ReplicateOutcome out = sigran::run_replicates(req, std::cout);
+        (void)out;
+        return 0;
+      },
+      "sigran resume " + req.directory.string());
 }
 
 // `sigran study FILE` (or `sigran resume DIR` of a study): one-at-a-time sweeps, each point's replicates
@@ -214,9 +242,7 @@ int study(const std::string& file, const std::string& out_dir, bool force, int t
     error_line(e.what());
     return 2;
   }
-  std::error_code ec;
-  req.program = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) req.program = std::filesystem::absolute(program);
+  req.program = this_program(program);
   req.directory =
       out_dir.empty() ? std::filesystem::path(req.study.directory) : std::filesystem::path(out_dir);
   const int cores = std::max(1u, std::thread::hardware_concurrency());
@@ -232,32 +258,24 @@ int study(const std::string& file, const std::string& out_dir, bool force, int t
     req.plot_script =
         (std::filesystem::path(req.series_plot_script).parent_path() / "plot_study.py").string();
   req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
-  std::signal(SIGHUP, on_stop_signal);  // a closed terminal: stop and checkpoint too
-  try {
-    fmt::print(stderr,
-               "sigran: study {}: {} points of {} replicates each, {} at a time on {} thread{} each -> {}\n",
-               req.study.name, req.study.points.size(), req.study.replicates, req.jobs, req.threads_per_job,
-               req.threads_per_job == 1 ? "" : "s", req.directory.string());
-    if (dry_run) {
-      for (const sigran::StudyPoint& p : req.study.points)
-        fmt::print(stderr, "sigran:   {} = {} -> {}\n", p.key, p.value, (req.directory / p.label).string());
-      return 0;
-    }
-    (void)sigran::run_study(req, std::cout);
-  } catch (const sigran::Interrupted& e) {
-    fmt::print(stderr, "sigran: {}; continue with: sigran resume {}\n", e.what(), req.directory.string());
-    const int signal = g_stop_signal.load();
-    return 128 + (signal != 0 ? signal : SIGINT);
-  } catch (const std::invalid_argument& e) {
-    error_line(e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    error_line(e.what());
-    return 1;
-  }
-  return 0;
+  stop_on_signals();
+  return run_command(
+      [&] {
+        fmt::print(
+            stderr,
+            "sigran: study {}: {} points of {} replicates each, {} at a time on {} thread{} each -> {}\n",
+            req.study.name, req.study.points.size(), req.study.replicates, req.jobs, req.threads_per_job,
+            req.threads_per_job == 1 ? "" : "s", req.directory.string());
+        if (dry_run) {
+          for (const sigran::StudyPoint& p : req.study.points)
+            fmt::print(stderr, "sigran:   {} = {} -> {}\n", p.key, p.value,
+                       (req.directory / p.label).string());
+          return 0;
+        }
+        (void)sigran::run_study(req, std::cout);
+        return 0;
+      },
+      "sigran resume " + req.directory.string());
 }
 
 // `sigran calibrate FILE`: the deposition friction adjusted until psi_max and phi'_max at one stress match
@@ -268,9 +286,9 @@ struct CalibrateOptions {
   bool resume = false;
 };
 
-int calibrate(const std::string& file, const std::vector<std::string>& sets, const std::string& out_dir, bool force,
-              int threads, int jobs, bool quiet, const CalibrateOptions& o, const std::string& program,
-              double checkpoint_minutes) {
+int calibrate(const std::string& file, const std::vector<std::string>& sets, const std::string& out_dir,
+              bool force, int threads, int jobs, bool quiet, const CalibrateOptions& o,
+              const std::string& program, double checkpoint_minutes) {
   sigran::CalibrationRequest req;
   req.config_file = file;
   req.overrides = sets;
@@ -280,8 +298,8 @@ int calibrate(const std::string& file, const std::vector<std::string>& sets, con
   if (o.psi < 0.0 || o.phi < 0.0) {
     const auto paper = sigran::paper_row_at(sigran::paper_table3_dem(), o.stress_pa);
     if (!paper) {
-      error_line(
-          fmt::format("calibrate: the paper has no test at {:g} kPa: give --psi and --phi (deg)", o.stress_pa / 1e3));
+      error_line(fmt::format("calibrate: the paper has no test at {:g} kPa: give --psi and --phi (deg)",
+                             o.stress_pa / 1e3));
       return 2;
     }
     if (o.psi < 0.0) req.target_psi_max_deg = paper->psi_max;
@@ -292,9 +310,7 @@ int calibrate(const std::string& file, const std::vector<std::string>& sets, con
   req.friction_high = o.high;
   req.max_iterations = o.max_iterations;
   req.replicates = o.replicates;
-  std::error_code ec;
-  req.program = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) req.program = std::filesystem::absolute(program);
+  req.program = this_program(program);
   req.directory = out_dir.empty()
                       ? std::filesystem::path("runs/calibrate-" + std::filesystem::path(file).stem().string())
                       : std::filesystem::path(out_dir);
@@ -307,26 +323,13 @@ int calibrate(const std::string& file, const std::vector<std::string>& sets, con
   req.quiet = quiet;
   req.plot_script = find_plot_script(program);
   req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
-  std::signal(SIGHUP, on_stop_signal);  // a closed terminal: stop and checkpoint too
-  try {
-    (void)sigran::run_calibration(req, std::cout);
-  } catch (const sigran::ConfigError& e) {
-    error_line(e.what());
-    return 2;
-  } catch (const sigran::Interrupted& e) {
-    fmt::print(stderr, "sigran: {}; continue with the same command and --resume\n", e.what());
-    const int signal = g_stop_signal.load();
-    return 128 + (signal != 0 ? signal : SIGINT);
-  } catch (const std::invalid_argument& e) {
-    error_line(e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    error_line(e.what());
-    return 1;
-  }
-  return 0;
+  stop_on_signals();
+  return run_command(
+      [&] {
+        (void)sigran::run_calibration(req, std::cout);
+        return 0;
+      },
+      "the same command and --resume");
 }
 
 // `sigran shear FILE` (or `sigran resume DIR`, which reads DIR/config.toml): a direct shear series
@@ -359,47 +362,40 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
   req.resume = resume;
   req.checkpoint_interval_s = 60.0 * checkpoint_minutes;
   req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
-  std::signal(SIGHUP, on_stop_signal);  // a closed terminal: stop and checkpoint too
+  stop_on_signals();
   req.plot_script = find_plot_script(program);
   const int n_threads = threads_in_use();
-  try {
-    const sigran::SeriesEstimate est =
-        sigran::estimate_series(req.spec, req.normal_stresses, assumed_particle_steps_per_thread * n_threads);
-    std::string stresses;
-    for (double s : req.normal_stresses) stresses += (stresses.empty() ? "" : ", ") + fmt::format("{:g}", s / 1e3);
-    fmt::print(stderr,
-               "sigran: {}: direct shear series at {} kPa; {} particles, dt = {:.3g} s, {} shearing steps in all; "
-               "estimated {} on {} thread{} -> {}\n",
-               cfg.name, stresses, est.particles, est.time_step, est.shear_steps, sigran::format_duration(est.seconds),
-               n_threads, n_threads == 1 ? "" : "s", req.directory.string());
-    if (!cfg.description.empty()) fmt::print(stderr, "sigran: {}\n", cfg.description);
-    const double available = sigran::available_memory_bytes();
-    fmt::print(stderr, "sigran: memory: about {:.2g} GB needed, {:.3g} GB available\n", est.memory_bytes / 1e9,
-               available / 1e9);
-    if (available > 0.0 && est.memory_bytes > 0.9 * available)
-      throw std::invalid_argument(fmt::format(
-          "{}: the series needs about {:.3g} GB of memory and this machine has {:.3g} GB available: fewer "
-          "particles, or fewer micro-scale frames (a larger micro.frame_interval, or micro.enabled = false)",
-          file, est.memory_bytes / 1e9, available / 1e9));
-    if (dry_run) return 0;
-    const sigran::SeriesOutcome out = sigran::run_series(req, std::cout);
-    (void)out;
-  } catch (const sigran::Interrupted& e) {
-    std::fputc('\n', stderr);
-    fmt::print(stderr, "sigran: {}; continue with: sigran resume {}\n", e.what(), req.directory.string());
-    const int signal = g_stop_signal.load();
-    return 128 + (signal != 0 ? signal : SIGINT);
-  } catch (const std::invalid_argument& e) {
-    error_line(e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fputc('\n', stderr);
-    error_line(e.what());
-    return 1;
-  }
-  return 0;
+  return run_command(
+      [&] {
+        const sigran::SeriesEstimate est = sigran::estimate_series(
+            req.spec, req.normal_stresses, assumed_particle_steps_per_thread * n_threads);
+        std::string stresses;
+        for (double s : req.normal_stresses)
+          stresses += (stresses.empty() ? "" : ", ") + fmt::format("{:g}", s / 1e3);
+        fmt::print(stderr,
+                   "sigran: {}: direct shear series at {} kPa; {} particles, dt = {:.3g} s, {} shearing "
+                   "steps in all; "
+                   "estimated {} on {} thread{} -> {}\n",
+                   cfg.name, stresses, est.particles, est.time_step, est.shear_steps,
+                   sigran::format_duration(est.seconds), n_threads, n_threads == 1 ? "" : "s",
+                   req.directory.string());
+        if (!cfg.description.empty()) fmt::print(stderr, "sigran: {}\n", cfg.description);
+        const double available = sigran::available_memory_bytes();
+        fmt::print(stderr, "sigran: memory: about {:.2g} GB needed, {:.3g} GB available\n",
+                   est.memory_bytes / 1e9, available / 1e9);
+        if (available > 0.0 && est.memory_bytes > 0.9 * available)
+          throw std::invalid_argument(
+              fmt::format("{}: the series needs about {:.3g} GB of memory and this machine has {:.3g} GB "
+                          "available: fewer "
+                          "particles, or fewer micro-scale frames (a larger micro.frame_interval, or "
+                          "micro.enabled = false)",
+                          file, est.memory_bytes / 1e9, available / 1e9));
+        if (dry_run) return 0;
+        const sigran::SeriesOutcome out = sigran::run_series(req, std::cout);
+        (void)out;
+        return 0;
+      },
+      "sigran resume " + req.directory.string(), true);
 }
 
 }  // namespace
@@ -415,20 +411,24 @@ int main(int argc, char** argv) {
   run_cmd->add_option("FILE", file, "scenario (TOML; see examples/README.md)")->required();
   run_cmd->add_option("--set", sets, "override a scenario key: key.path=value, value in TOML (repeatable)")
       ->allow_extra_args(false);
-  run_cmd->add_option("--out", out_dir, "run directory (default: output.directory, else runs/<scenario name>)");
+  run_cmd->add_option("--out", out_dir,
+                      "run directory (default: output.directory, else runs/<scenario name>)");
   run_cmd->add_flag("--force", force, "write into a run directory that already holds files");
-  run_cmd->add_option("--threads", threads, "OpenMP threads (0: OpenMP's default)")->check(CLI::Range(0, 4096));
+  run_cmd->add_option("--threads", threads, "OpenMP threads (0: OpenMP's default)")
+      ->check(CLI::Range(0, 4096));
   run_cmd->add_flag("--quiet,-q", quiet, "no progress or summary lines on stderr");
 
   CLI::App* shear_cmd = app.add_subcommand("shear", "run a direct shear test series into a run directory");
   bool dry_run = false;
   double checkpoint_minutes = 10.0;
-  shear_cmd->add_option("FILE", file, "direct shear configuration (TOML; see examples/README.md)")->required();
+  shear_cmd->add_option("FILE", file, "direct shear configuration (TOML; see examples/README.md)")
+      ->required();
   shear_cmd->add_option("--set", sets, "override a key: key.path=value, value in TOML (repeatable)")
       ->allow_extra_args(false);
   shear_cmd->add_option("--out", out_dir, "run directory (default: output.directory, else runs/<file name>)");
   shear_cmd->add_flag("--force", force, "write into a run directory that already holds files");
-  shear_cmd->add_option("--threads", threads, "OpenMP threads (0: OpenMP's default)")->check(CLI::Range(0, 4096));
+  shear_cmd->add_option("--threads", threads, "OpenMP threads (0: OpenMP's default)")
+      ->check(CLI::Range(0, 4096));
   shear_cmd->add_flag("--quiet,-q", quiet, "no progress lines on stderr");
   int replicates = 0, jobs = -1;
   shear_cmd
@@ -438,10 +438,12 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000));
   shear_cmd->add_option("--jobs", jobs, "replicate processes at a time (0: one per core; sets test.jobs)")
       ->check(CLI::Range(0, 256));
-  shear_cmd->add_flag("--dry-run", dry_run, "check the configuration, print the size and the estimate, run nothing");
+  shear_cmd->add_flag("--dry-run", dry_run,
+                      "check the configuration, print the size and the estimate, run nothing");
 
-  shear_cmd->add_option("--checkpoint-minutes", checkpoint_minutes,
-                        "wall-clock minutes between checkpoints of a test in progress (default 10)")
+  shear_cmd
+      ->add_option("--checkpoint-minutes", checkpoint_minutes,
+                   "wall-clock minutes between checkpoints of a test in progress (default 10)")
       ->check(CLI::PositiveNumber);
 
   CLI::App* study_cmd =
@@ -463,8 +465,10 @@ int main(int argc, char** argv) {
       "calibrate", "adjust the deposition friction until psi_max and phi'_max at one stress match a target");
   CalibrateOptions cal;
   calibrate_cmd->add_option("FILE", file, "direct shear configuration (TOML)")->required();
-  calibrate_cmd->add_option("--set", sets, "override a key: key.path=value (repeatable)")->allow_extra_args(false);
-  calibrate_cmd->add_option("--stress", cal.stress_pa, "normal stress of the calibration tests, Pa (default 200e3)")
+  calibrate_cmd->add_option("--set", sets, "override a key: key.path=value (repeatable)")
+      ->allow_extra_args(false);
+  calibrate_cmd
+      ->add_option("--stress", cal.stress_pa, "normal stress of the calibration tests, Pa (default 200e3)")
       ->check(CLI::PositiveNumber);
   calibrate_cmd->add_option("--psi", cal.psi, "target psi_max, deg (default: the paper's DEM at --stress)")
       ->check(CLI::Range(0.0, 45.0));
@@ -494,8 +498,10 @@ int main(int argc, char** argv) {
   std::string resume_dir;
   resume_cmd->add_option("DIR", resume_dir, "the series' run directory (holds config.toml and checkpoint/)")
       ->required();
-  resume_cmd->add_option("--threads", threads, "OpenMP threads of the analysis and list building; the force loops "
-                                               "keep the thread count of the checkpointed sample, for the same bytes")
+  resume_cmd
+      ->add_option("--threads", threads,
+                   "OpenMP threads of the analysis and list building; the force loops "
+                   "keep the thread count of the checkpointed sample, for the same bytes")
       ->check(CLI::Range(0, 4096));
   resume_cmd->add_flag("--quiet,-q", quiet, "no progress lines on stderr");
   resume_cmd->add_option("--checkpoint-minutes", checkpoint_minutes, "wall-clock minutes between checkpoints")
