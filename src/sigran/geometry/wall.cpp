@@ -72,12 +72,15 @@ Vec3 StiffnessServo::velocity(const Wall& wall, double /*time*/, double dt) {
       double k = 0.0;
       if (pushed > 0.0 && gained > 0.0) k = gained / pushed;
       if (stepped > 0.0 && rose > 0.0) k = std::max(k, rose / stepped);
-      // Within a factor 3 of the estimate either way: a load that rises while the platen rams the bed
-      // includes the bed's inertia (a stress rho c v: at full scale 1 MPa at 2 m/s), which reads as a
-      // stiffness ten times the bed's and froze a sluggish loop (+3 % for 50 000 steps); a secant through
-      // the loose top reads ten times too soft and loaded the bed fast enough to overshoot by a third.
+      // At most 3 times the estimate: a load that rises while the platen rams the bed includes the
+      // bed's inertia (a stress rho c v: at full scale 1 MPa at 2 m/s), which reads as a stiffness ten
+      // times the bed's and froze a sluggish loop (+3 % for 50 000 steps). At least a tenth of it: the
+      // bed compacts as it is loaded (its secant at 50 kPa is a fifth of the elastic estimate), and a
+      // loop that assumes the elastic stiffness there crawls; with a floor of a third the slice of
+      // results/consolidation-slice-2026-12-22 took an eighth more steps at 50 kPa; a thirtieth
+      // overshot the mean by 2 % and gained nothing.
       if (k > 0.0) {
-        stiffness_ = std::clamp(k, estimate_ / 3.0, 3.0 * estimate_);
+        stiffness_ = std::clamp(k, estimate_ / 10.0, 3.0 * estimate_);
         measured_ = true;
       }
       window_time_ = 0.0;

@@ -94,7 +94,7 @@ class PaperServo final : public WallController {
 // A force servo that measures the stiffness of what it pushes on and sets its gain from it, for beds as
 // stiff as real glass. Until the (smoothed) load reaches touch_fraction of the target it advances at
 // max_speed; from there it records the load against its travel, and every half response time K is the
-// larger of the secant since the touch and the tangent over that half, kept within a factor 3 of the
+// larger of the secant since the touch and the tangent over that half, kept between a tenth and 3 times the
 // expected stiffness (a load that rises while the platen rams the bed includes its inertia); K is frozen
 // when the load first reaches the target (the bed's stiffness at the stress that is then held; during
 // shearing the platen's travel no longer measures it). The response time follows from K and
