@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job of the README: installs missing Debian packages (as root), builds the release preset and
-# runs the quick default direct shear series (50, 200, 400 kPa, six replicates; examples/direct_shear_quick.toml,
-# about 10 minutes on 2 cores with the build) into a new run directory under runs/ (never over an earlier one).
+# runs the quick default direct shear series (50, 200, 400 kPa, four replicates; examples/direct_shear_quick.toml,
+# about 20 minutes on 2 cores with the build) into a new run directory under runs/ (never over an earlier one).
 # Extra arguments go to `sigran shear` (e.g. --threads 1, --set shear.displacement=4e-3).
 set -euo pipefail
 cd "$(dirname "$0")/.."

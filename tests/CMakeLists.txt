@@ -79,7 +79,7 @@ endif()
 # override is refused with the one-line error and exit status 2.
 add_test(NAME cli.shear_dry_run
          COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--dry-run"
-                 -DEXPECT=0 "-DSTDERR_REGEX=6 replicates of a direct shear series [(][0-9]+ particles each[)]" ${SIGRAN_CLI_SCRIPT})
+                 -DEXPECT=0 "-DSTDERR_REGEX=4 replicates of a direct shear series [(][0-9]+ particles each[)]" ${SIGRAN_CLI_SCRIPT})
 add_test(NAME cli.shear_dry_run_one_series
          COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=shear;${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml;--replicates;1;--dry-run"
                  -DEXPECT=0 "-DSTDERR_REGEX=direct shear series at 50, 200, 400 kPa; [0-9]+ particles" ${SIGRAN_CLI_SCRIPT})

@@ -46,7 +46,7 @@ def main():
     os.makedirs(os.path.join(damaged, "checkpoint"))
     with open(quick) as src, open(os.path.join(damaged, "config.toml"), "w") as dst:
         # One series (not the example's replicates), whose prepared sample is the damaged file below.
-        dst.write(src.read().replace("\nreplicates = 6", "\nreplicates = 1"))
+        dst.write(src.read().replace("\nreplicates = 4", "\nreplicates = 1"))
     with open(os.path.join(damaged, "checkpoint", "sample.ckpt"), "wb") as f:
         f.write(b"SIGRANCK\x01\x00\x00\x00" + b"\x00" * 6)
 

@@ -85,24 +85,24 @@ TEST(ShearConfig, QuickExampleIsTheScaledDefault) {
   EXPECT_EQ(c.output_directory, "runs/direct_shear_quick");
   EXPECT_EQ(c.normal_stresses, (std::vector<double>{50e3, 200e3, 400e3}));
   EXPECT_DOUBLE_EQ(s.length, 0.055);
-  EXPECT_DOUBLE_EQ(s.width, 0.01);
+  EXPECT_DOUBLE_EQ(s.width, 0.02);
   EXPECT_DOUBLE_EQ(s.lower_height, 0.010);
   EXPECT_TRUE(s.periodic_width);
   EXPECT_EQ(s.count, 0u);  // from the height
   EXPECT_DOUBLE_EQ(s.sample_height, 0.020);
   EXPECT_DOUBLE_EQ(s.size_scale, 2.0);
-  EXPECT_DOUBLE_EQ(s.grain.youngs_modulus, 5e8);
+  EXPECT_DOUBLE_EQ(s.grain.youngs_modulus, 2e9);
   EXPECT_DOUBLE_EQ(s.grain.shear_modulus, 0.0);  // from nu, not the paper's 2.96e10
   EXPECT_DOUBLE_EQ(s.deposition_youngs_modulus, 5e6);
   EXPECT_DOUBLE_EQ(s.deposition_friction, 0.05);
   EXPECT_DOUBLE_EQ(s.sliding_friction, 0.2);
   EXPECT_DOUBLE_EQ(s.wall.youngs_modulus, 2e11);
   EXPECT_DOUBLE_EQ(s.shear_displacement, 10e-3);
-  EXPECT_EQ(c.replicates, 6);
+  EXPECT_EQ(c.replicates, 4);
   EXPECT_DOUBLE_EQ(s.inertial_number, 1e-3);
   EXPECT_DOUBLE_EQ(s.record_interval, 2e-5);
   EXPECT_EQ(s.servo, ServoKind::Stiffness);
-  for (const char* scaling : {"periodic slice", "size_scale 2.0", "E 5e8", "E 5e6", "friction 0.05", "10 mm",
+  for (const char* scaling : {"periodic slice 20 mm", "size_scale 2.0", "E 2e9", "E 5e6", "friction 0.05", "10 mm",
                               "inertial number 1e-3", "stiffness servo"})
     EXPECT_NE(c.description.find(scaling), std::string::npos) << scaling << " not in: " << c.description;
 }
@@ -249,7 +249,7 @@ TEST(ShearConfig, OverridesApplyAndAreRecorded) {
   EXPECT_EQ(c.spec.wall.youngs_modulus, 7e10);
   EXPECT_EQ(c.resolved["shear"]["displacement"].value<double>(), 5e-3);
   EXPECT_EQ(c.resolved["wall"]["youngs_modulus"].value<double>(), 7e10);
-  EXPECT_EQ(c.resolved["box"]["width"].value<double>(), 0.01);  // the file's keys stay
+  EXPECT_EQ(c.resolved["box"]["width"].value<double>(), 0.02);  // the file's keys stay
 }
 
 TEST(ShearConfig, ResolvedTableRoundTripsThroughTheTomlWriter) {
