@@ -70,6 +70,15 @@ for stress in ("50", "100"):
             fail(f"{stress} kPa {q}: mean {got_mean}, the replicates give {expect_mean}")
         if abs(got_sd - expect_sd) > 1e-7 * max(1.0, abs(expect_mean)):
             fail(f"{stress} kPa {q}: sd {got_sd}, the replicates give {expect_sd}")
+# The samples' solid fraction, from each replicate's sample.json (its mean at 10 digits in replicates.json).
+fractions = []
+for k in (1, 2):
+    with open(os.path.join(straight, f"replicate_{k}", "sample.json")) as f:
+        fractions.append(float(json.load(f)["solid_fraction"]))
+with open(os.path.join(straight, "replicates.json")) as f:
+    got = json.load(f)["sample_solid_fraction"]
+if abs(got["mean"] - sum(fractions) / 2) > 1e-9 or abs(got["sd"] - abs(fractions[0] - fractions[1]) / math.sqrt(2)) > 1e-9:
+    fail(f"replicates.json sample_solid_fraction {got}, the replicates' sample.json give {fractions}")
 for name in ("table3.md", "replicates.json", "summary.json", "envelopes.csv"):
     if not os.path.exists(os.path.join(straight, name)):
         fail(f"no {name} in the replicate run")

@@ -7,6 +7,7 @@ Usage: check_study.py SIGRAN QUICK_TOML WORKDIR. Exit 0 when every check holds.
 """
 
 import csv
+import json
 import os
 import shutil
 import subprocess
@@ -85,6 +86,10 @@ for r in rows:
                 fail(f"{r['value']}: {q} {which} {r[f'{q}_{which}']} in study.csv, {stats[which][q]} in the point")
     if r["replicates"] != "2":
         fail(f"{r['value']}: {r['replicates']} replicates, expected 2")
+    with open(os.path.join(point, "replicates.json")) as f:
+        fraction = json.load(f)["sample_solid_fraction"]
+    if abs(float(r["solid_fraction_mean"]) - fraction["mean"]) > 1e-9 or not 0.5 < fraction["mean"] < 0.75:
+        fail(f"{r['value']}: solid fraction {r['solid_fraction_mean']} in study.csv, {fraction} in the point")
 with open(os.path.join(out, "study.md")) as f:
     if "Shift from shear.inertial_number = 0.001" not in f.read():
         fail("study.md has no shift table against the reference 0.001")

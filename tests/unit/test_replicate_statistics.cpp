@@ -87,6 +87,21 @@ TEST(ReplicateStatistics, ReplicatesAreGroupedByStress) {
   const std::string csv = sigran::replicate_table_csv(s);
   EXPECT_NE(csv.find("50,mean,0.72"), std::string::npos) << csv;
   EXPECT_NE(csv.find("200,sd,0.02"), std::string::npos) << csv;
+  // No sample fractions known: no line about them.
+  EXPECT_EQ(md.find("solid fraction"), std::string::npos) << md;
+}
+
+TEST(ReplicateStatistics, SampleSolidFractionsAreReportedWithTheirSpread) {
+  std::vector<std::vector<ShearResult>> series;
+  for (int k = 0; k < 3; ++k) series.push_back({result(5e4, 0.70 + 0.02 * k, 12 + k, 27 + k, 0.0)});
+  sigran::ReplicateSummary s = sigran::summarise_replicates(series);
+  s.sample_solid_fractions = {0.655, 0.660, 0.665};  // mean 0.660, sd 0.005
+  const std::string md = sigran::replicate_table_markdown(s);
+  EXPECT_NE(md.find("solid fraction: 0.6600 ± 0.0050 (0.6550, 0.6600, 0.6650)"), std::string::npos) << md;
+  const std::string js = sigran::replicate_table_json(s);
+  EXPECT_NE(js.find("\"sample_solid_fraction\": {\"mean\": 0.66, \"sd\": 0.005, \"n\": 3}"),
+            std::string::npos)
+      << js;
 }
 
 TEST(ReplicateStatistics, ReplicatesWithOtherStressesAreRefused) {

@@ -167,6 +167,12 @@ std::string replicate_table_markdown(const ReplicateSummary& s) {
                       r.normal_stress_pa / 1e3, r.ratio.n, pm(r.ratio, 3), pm(r.phi_max_deg, 2),
                       pm(r.psi_max_deg, 2), pm(r.phi_cv_deg, 2), r.at_constant_volume, r.replicates.size(),
                       pm(r.phi_cv_taylor_deg, 2), r.cv_volume_rate.mean, r.cv_volume_rate.sd);
+  if (!s.sample_solid_fractions.empty()) {
+    md << "\nThe samples' interior solid fraction: " << pm(spread_of(s.sample_solid_fractions), 4) << " (";
+    for (std::size_t k = 0; k < s.sample_solid_fractions.size(); ++k)
+      md << (k == 0 ? "" : ", ") << fmt::format("{:.4f}", s.sample_solid_fractions[k]);
+    md << ").\n";
+  }
   md << "\nThe paper's values and how far our mean is from them, in units of our standard deviation "
         "((ours - paper) / sd; '–' where there is no spread):\n\n"
         "| σ_n | source | τ_max/σ_n | φ'_max (deg) | ψ_max (deg) | φ'_cv (deg) "
@@ -237,7 +243,11 @@ std::string replicate_table_csv(const ReplicateSummary& s) {
 
 std::string replicate_table_json(const ReplicateSummary& s) {
   std::ostringstream js;
-  js << "{\n  \"replicates\": " << s.replicates << ",\n  \"tests\": [";
+  js << "{\n  \"replicates\": " << s.replicates << ",\n";
+  if (!s.sample_solid_fractions.empty()) {
+    js << "  \"sample_solid_fraction\": " << json_spread(spread_of(s.sample_solid_fractions)) << ",\n";
+  }
+  js << "  \"tests\": [";
   for (std::size_t j = 0; j < s.rows.size(); ++j) {
     const ReplicateRow& r = s.rows[j];
     js << (j ? "," : "")

@@ -48,6 +48,9 @@ struct ReplicateSummary {
   bool has_cohesion_fit = false;
   EnvelopeWithErrors with_cohesion, through_origin;
   Spread replicate_friction_angle_deg;  // each replicate's own fit with a cohesion (or through the origin)
+  // Each replicate's prepared sample (its interior solid fraction, sample.json), in replicate order; set
+  // by whoever reads the run directories (summarise_replicates sees only the tests). Empty: unknown.
+  std::vector<double> sample_solid_fractions;
 };
 
 // series[k]: replicate k's test results. Every replicate must hold the same normal stresses (within

@@ -8,11 +8,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
+#include <limits>
 #include <ostream>
 #include <stdexcept>
 #include <thread>
@@ -262,6 +266,20 @@ ReplicateOutcome run_replicates(const ReplicateRequest& req, std::ostream& log) 
   return out;
 }
 
+namespace {
+// The prepared sample's interior solid fraction from the replicate's sample.json (written by the
+// series runner, sample_json: one `"solid_fraction": value` line); NaN when it is absent.
+double sample_solid_fraction(const fs::path& directory) {
+  std::ifstream in(directory / "sample.json");
+  const std::string key = "\"solid_fraction\":";
+  for (std::string line; std::getline(in, line);) {
+    const std::size_t at = line.find(key);
+    if (at != std::string::npos) return std::strtod(line.c_str() + at + key.size(), nullptr);
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+}  // namespace
+
 ReplicateOutcome summarise_replicate_directory(const ReplicateRequest& req, std::ostream& log) {
   // The statistics, from every replicate's reductions as they were written.
   ReplicateOutcome out;
@@ -270,6 +288,7 @@ ReplicateOutcome summarise_replicate_directory(const ReplicateRequest& req, std:
   std::vector<std::string> curves;
   std::size_t missing_total = 0;
   std::string left_out;
+  std::vector<double> fractions;  // each replicate's sample, NaN where unknown
   for (int k = 1; k <= req.replicates; ++k) {
     const fs::path dir = req.directory / fmt::format("replicate_{}", k);
     if (req.leave_out_failed &&
@@ -279,6 +298,7 @@ ReplicateOutcome summarise_replicate_directory(const ReplicateRequest& req, std:
     }
     std::size_t missing = 0;
     series.push_back(read_series_results(dir, req.normal_stresses, missing));
+    fractions.push_back(sample_solid_fraction(dir));
     missing_total += missing;
     for (const ShearResult& r : series.back()) {
       all.push_back(r);
@@ -294,6 +314,8 @@ ReplicateOutcome summarise_replicate_directory(const ReplicateRequest& req, std:
   out.left_out = left_out;
   try {
     out.summary = summarise_replicates(series);
+    if (std::all_of(fractions.begin(), fractions.end(), [](double f) { return std::isfinite(f); }))
+      out.summary.sample_solid_fractions = fractions;
   } catch (const std::invalid_argument& e) {  // not the request's fault: the runs' results
     throw std::runtime_error(req.directory.string() + ": " + e.what());
   }

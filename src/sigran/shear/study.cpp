@@ -274,7 +274,7 @@ std::string study_csv(const std::vector<StudyPointResult>& results) {
   os << "sweep,key,value,normal_stress_kpa,replicates";
   for (const char* q : {"ratio", "phi_max_deg", "psi_max_deg", "phi_cv_deg", "phi_cv_taylor_deg"})
     os << ',' << q << "_mean," << q << "_sd";
-  os << ",at_constant_volume\n";
+  os << ",at_constant_volume,solid_fraction_mean,solid_fraction_sd\n";
   for (const StudyPointResult& r : results)
     for (const ReplicateRow& row : r.summary.rows) {
       // A string value is quoted in TOML; CSV gets it unquoted (no commas are allowed in labels anyway).
@@ -286,7 +286,15 @@ std::string study_csv(const std::vector<StudyPointResult>& results) {
       for (const Spread* s :
            {&row.ratio, &row.phi_max_deg, &row.psi_max_deg, &row.phi_cv_deg, &row.phi_cv_taylor_deg})
         os << fmt::format(",{:.10g},{:.10g}", s->mean, s->sd);
-      os << ',' << row.at_constant_volume << '\n';
+      os << ',' << row.at_constant_volume;
+      // The samples' (one per replicate, shared by the point's stresses); empty where unknown.
+      const std::vector<double>& f = r.summary.sample_solid_fractions;
+      if (f.empty()) {
+        os << ",,\n";
+      } else {
+        const Spread sf = spread_of(f);
+        os << fmt::format(",{:.10g},{:.10g}\n", sf.mean, sf.sd);
+      }
     }
   return os.str();
 }
@@ -323,16 +331,20 @@ std::string study_markdown(const std::vector<StudyPointResult>& results, const s
     for (std::size_t k = first; k < last; ++k)
       if (results[k].point.reference) ref = &results[k];
     md << "\n## " << key << "\n\n| " << key
-       << " | σ_n | n | τ_max/σ_n | φ'_max (deg) | ψ_max (deg) | φ'_cv (deg) | at constant volume |\n"
-          "|---|---|---|---|---|---|---|---|\n";
-    for (std::size_t k = first; k < last; ++k)
+       << " | σ_n | n | τ_max/σ_n | φ'_max (deg) | ψ_max (deg) | φ'_cv (deg) | at constant volume | "
+          "sample solid fraction |\n|---|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t k = first; k < last; ++k) {
+      const std::vector<double>& f = results[k].summary.sample_solid_fractions;
+      const std::string fraction =
+          f.empty() ? std::string("–") : fmt::format("{:.4f} ± {:.4f}", spread_of(f).mean, spread_of(f).sd);
       for (const ReplicateRow& row : results[k].summary.rows)
         md << fmt::format(
             "| {} | {:g} kPa | {} | {:.3f} ± {:.3f} | {:.2f} ± {:.2f} | {:.2f} ± {:.2f} | {:.2f} ± {:.2f} | "
-            "{} of {} |\n",
+            "{} of {} | {} |\n",
             results[k].point.value, row.normal_stress_pa / 1e3, row.ratio.n, row.ratio.mean, row.ratio.sd,
             row.phi_max_deg.mean, row.phi_max_deg.sd, row.psi_max_deg.mean, row.psi_max_deg.sd,
-            row.phi_cv_deg.mean, row.phi_cv_deg.sd, row.at_constant_volume, row.replicates.size());
+            row.phi_cv_deg.mean, row.phi_cv_deg.sd, row.at_constant_volume, row.replicates.size(), fraction);
+    }
     for (std::size_t k = first; k < last; ++k)
       if (!results[k].left_out.empty())
         md << "\n"

@@ -80,7 +80,8 @@ struct StudyPointResult {
 std::vector<StudyPointResult> run_study(const StudyRequest& request, std::ostream& log);
 
 // `sweep,key,value,normal_stress_kpa,replicates,ratio_mean,ratio_sd,...` for ratio, phi_max_deg,
-// psi_max_deg, phi_cv_deg and phi_cv_taylor_deg, and at_constant_volume: one row per point and stress.
+// psi_max_deg, phi_cv_deg and phi_cv_taylor_deg, at_constant_volume, and the mean and sd of the point's
+// samples' solid fraction (empty where unknown): one row per point and stress.
 std::string study_csv(const std::vector<StudyPointResult>& results);
 // One table per sweep: every number as mean ± sd per value and stress, then each value's shift from the
 // sweep's reference in pooled standard deviations.
