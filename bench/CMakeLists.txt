@@ -22,5 +22,5 @@ if(SIGRAN_BUILD_TESTS AND EXISTS "${SIGRAN_PLOT_PYTHON}")
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/compare_liggghts.py --check-only --sizes 500
                    --bed 500=${PROJECT_SOURCE_DIR}/tests/data/bed_500.csv --sigran-bed $<TARGET_FILE:sigran_bed>
                    --work ${CMAKE_CURRENT_BINARY_DIR}/liggghts_check)
-  set_tests_properties(bench.forces_agree_with_liggghts PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  set_tests_properties(bench.forces_agree_with_liggghts PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 LABELS bench)
 endif()

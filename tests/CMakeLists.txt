@@ -2,20 +2,24 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-function(sigran_test name)
+# Labels (`ctest -L unit`): unit (the unit_tests executable, seconds in all), validation (physics
+# against analytic solutions, conservation laws and reference runs), cli (the program end to end and the
+# scripts on its outputs), bench (the peer comparison).
+function(sigran_test name label)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE sigran sigran_warnings GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # ctest runs tests side by side (-j): each on one OpenMP thread, so that they do not oversubscribe the
   # cores (a spinning OpenMP team on a shared core runs several times slower). Tests about threading
   # set their own thread count.
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1"
+                       LABELS ${label})
 endfunction()
 
 file(GLOB UNIT_TESTS CONFIGURE_DEPENDS unit/*.cpp)
-sigran_test(unit_tests ${UNIT_TESTS})
+sigran_test(unit_tests unit ${UNIT_TESTS})
 file(GLOB VALIDATION_TESTS CONFIGURE_DEPENDS validation/*.cpp)
-sigran_test(validation_tests ${VALIDATION_TESTS})
+sigran_test(validation_tests validation ${VALIDATION_TESTS})
 target_compile_definitions(validation_tests PRIVATE SIGRAN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # Command-line program: exit statuses, the one-line error, and an end-to-end run (cli/run_cli.cmake).
@@ -207,3 +211,7 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/bad_inputs.py $<TARGET_FILE:sigran_cli>
                    ${PROJECT_SOURCE_DIR}/examples ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/bad_inputs)
 endif()
+
+# Every test added by name in this directory runs the program or a script on its outputs.
+get_property(sigran_named_tests DIRECTORY PROPERTY TESTS)
+set_tests_properties(${sigran_named_tests} PROPERTIES LABELS cli)
