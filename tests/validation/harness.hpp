@@ -9,7 +9,7 @@
 #include <functional>
 #include <numbers>
 
-#include "sigran/core/material.hpp"
+#include "sigran/contact/pair_table.hpp"
 #include "sigran/solver/simulation.hpp"
 
 #ifdef _OPENMP

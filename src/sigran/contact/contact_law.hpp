@@ -17,9 +17,9 @@
 
 #include "sigran/contact/hertz_normal.hpp"
 #include "sigran/contact/mindlin_tangential.hpp"
+#include "sigran/contact/pair_table.hpp"
 #include "sigran/contact/rolling_resistance.hpp"
 #include "sigran/contact/viscous_damping.hpp"
-#include "sigran/core/material.hpp"
 
 namespace sigran {
 

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "sigran/core/material.hpp"
+#include "sigran/contact/pair_table.hpp"
 #include "sigran/core/size_distribution.hpp"
 #include "sigran/micro/frame.hpp"
 #include "sigran/solver/simulation.hpp"

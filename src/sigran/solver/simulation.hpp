@@ -14,8 +14,8 @@
 #include <type_traits>
 #include <vector>
 
+#include "sigran/contact/pair_table.hpp"
 #include "sigran/core/domain.hpp"
-#include "sigran/core/material.hpp"
 #include "sigran/core/particles.hpp"
 #include "sigran/energy/energy.hpp"
 #include "sigran/geometry/wall.hpp"

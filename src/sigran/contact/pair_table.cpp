@@ -1,5 +1,5 @@
 // Pair table: effective moduli (physics.md) and damping ratios for every material pair.
-#include "sigran/core/material.hpp"
+#include "sigran/contact/pair_table.hpp"
 
 #include <cmath>
 #include <stdexcept>
