@@ -21,8 +21,8 @@
 
 #include "sigran/analysis/direct_shear_analysis.hpp"
 #include "sigran/io/progress.hpp"
-#include "sigran/io/run_output.hpp"
-#include "sigran/io/scenario.hpp"
+#include "sigran/scene/run_output.hpp"
+#include "sigran/scene/scenario.hpp"
 #include "sigran/shear/calibration.hpp"
 #include "sigran/shear/replicates.hpp"
 #include "sigran/shear/series.hpp"

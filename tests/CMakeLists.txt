@@ -2,7 +2,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Labels (`ctest -L unit`): unit (the unit_tests executable, seconds in all), validation (physics
+# Labels (`ctest -L unit`): unit (the unit_tests executable and the include-graph check, seconds in all), validation (physics
 # against analytic solutions, conservation laws and reference runs), cli (the program end to end and the
 # scripts on its outputs), bench (the peer comparison).
 function(sigran_test name label)
@@ -215,3 +215,7 @@ endif()
 # Every test added by name in this directory runs the program or a script on its outputs.
 get_property(sigran_named_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${sigran_named_tests} PROPERTIES LABELS cli)
+
+# The folders of src/sigran include each other without a cycle (scripts/include_graph.py names any).
+add_test(NAME layout.no_include_cycles COMMAND ${SIGRAN_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/include_graph.py --check)
+set_tests_properties(layout.no_include_cycles PROPERTIES LABELS unit)

@@ -15,6 +15,8 @@
 // SIGRAN_FUZZ_ONE_LINE=1 in the environment also requires what() to be one line (the documented
 // "FILE:LINE: key 'a.b': reason" form); off by default, as user text (names, keys) is quoted verbatim.
 // SIGRAN_FUZZ_VERBOSE=1 prints each reader's verdict (to look at a reproducer: fuzz_config FILE).
+#include <toml++/toml.h>
+
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -30,10 +32,8 @@
 #include <typeinfo>
 #include <vector>
 
-#include <toml++/toml.h>
-
-#include "sigran/io/scenario.hpp"
 #include "sigran/io/toml_reader.hpp"
+#include "sigran/scene/scenario.hpp"
 #include "sigran/shear/shear_config.hpp"
 
 #ifdef _OPENMP

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "sigran/io/vtk_writer.hpp"
 #include "sigran/micro/frame.hpp"
+#include "sigran/micro/vtk_writer.hpp"
 
 namespace fs = std::filesystem;
 using namespace sigran;

@@ -2,6 +2,7 @@
 // expected simulation; each kind of bad input is refused with one line naming file, line and key;
 // overrides apply or are refused; a run directory never overwrites earlier results.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cctype>
 #include <cmath>
@@ -11,10 +12,8 @@
 #include <string>
 #include <vector>
 
-#include <unistd.h>
-
-#include "sigran/io/run_output.hpp"
-#include "sigran/io/scenario.hpp"
+#include "sigran/scene/run_output.hpp"
+#include "sigran/scene/scenario.hpp"
 
 using namespace sigran;
 

@@ -12,8 +12,8 @@
 #include <stdexcept>
 
 #include "sigran/io/atomic_file.hpp"
-#include "sigran/io/scenario.hpp"
 #include "sigran/io/toml_reader.hpp"
+#include "sigran/scene/scenario.hpp"
 #include "sigran/shear/replicates.hpp"
 #include "sigran/shear/series.hpp"
 

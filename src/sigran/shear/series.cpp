@@ -3,13 +3,12 @@
 
 #include <omp.h>
 #include <sys/wait.h>
-
-#include <csignal>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -21,7 +20,7 @@
 #include "sigran/io/binary_io.hpp"
 #include "sigran/io/checkpoint.hpp"
 #include "sigran/io/progress.hpp"
-#include "sigran/micro/micro_output.hpp"
+#include "sigran/shear/micro_output.hpp"
 
 namespace sigran {
 

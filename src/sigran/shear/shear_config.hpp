@@ -3,15 +3,15 @@
 // refusal is a ConfigError with one line "FILE:LINE: key 'a.b': reason", as for scenario files.
 #pragma once
 
+#include <toml++/toml.h>
+
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include <toml++/toml.h>
-
-#include "sigran/io/scenario.hpp"
 #include "sigran/io/toml_reader.hpp"
+#include "sigran/scene/scenario.hpp"
 #include "sigran/shear/direct_shear.hpp"
 
 namespace sigran {

@@ -14,8 +14,8 @@
 
 #include "sigran/io/atomic_file.hpp"
 #include "sigran/io/progress.hpp"
-#include "sigran/io/scenario.hpp"
 #include "sigran/io/toml_reader.hpp"
+#include "sigran/scene/scenario.hpp"
 #include "sigran/shear/replicates.hpp"
 #include "sigran/shear/series.hpp"
 #include "sigran/shear/shear_config.hpp"

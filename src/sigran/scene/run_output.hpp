@@ -8,16 +8,16 @@
 // means a finished file; a failed run leaves its flushed .part files for inspection.
 #pragma once
 
+#include <fmt/format.h>
+
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
 
-#include <fmt/format.h>
-
 #include "sigran/io/progress.hpp"
-#include "sigran/io/scenario.hpp"
+#include "sigran/scene/scenario.hpp"
 
 namespace sigran {
 

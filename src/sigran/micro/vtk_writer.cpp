@@ -1,8 +1,6 @@
 // VTK XML writers of micro-scale frames (see vtk_writer.hpp). The XML header and the appended binary
 // block are built in memory, one pass over each array, and written with one open and one rename.
-#include "sigran/io/vtk_writer.hpp"
-
-#include "sigran/io/atomic_file.hpp"
+#include "sigran/micro/vtk_writer.hpp"
 
 #include <fmt/format.h>
 
@@ -17,6 +15,8 @@
 #include <string_view>
 #include <system_error>
 #include <utility>
+
+#include "sigran/io/atomic_file.hpp"
 
 namespace sigran {
 

@@ -1,5 +1,5 @@
 // Run directory writer and run loop (see run_output.hpp).
-#include "sigran/io/run_output.hpp"
+#include "sigran/scene/run_output.hpp"
 
 #include <cerrno>
 #include <cmath>

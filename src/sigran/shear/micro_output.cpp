@@ -1,6 +1,6 @@
 // Micro-scale outputs of a test (see micro_output.hpp). Post-processing of kept frames: nothing here
 // runs inside the step loop.
-#include "sigran/micro/micro_output.hpp"
+#include "sigran/shear/micro_output.hpp"
 
 #include <fmt/format.h>
 
@@ -10,8 +10,8 @@
 #include <stdexcept>
 
 #include "sigran/io/atomic_file.hpp"
-#include "sigran/io/vtk_writer.hpp"
 #include "sigran/micro/fields.hpp"
+#include "sigran/micro/vtk_writer.hpp"
 
 namespace sigran {
 

@@ -2,7 +2,7 @@
 // the canonical TOML writer of the resolved scenario. Sections are read in dependency order
 // (materials ▸ domain ▸ walls ▸ particles ▸ generated particles ▸ interactions ▸ simulation ▸ output),
 // so that each check can name the key it is about.
-#include "sigran/io/scenario.hpp"
+#include "sigran/scene/scenario.hpp"
 
 #include <algorithm>
 #include <charconv>
