@@ -369,9 +369,11 @@ struct TestState {
   double guard_speed = 0.0;
 };
 
-// "SIGRANT3": with the largest damping rate (2026-12-22); "SIGRANT2", the layout with the consolidation
-// history (2026-12-15); "SIGRANTT" the one before it.
-constexpr std::uint64_t kTestTag = 0x53494752414e5433ull;
+// "SIGRANT4": records with each wall group's shear force (2026-12-23); "SIGRANT3": with the largest
+// damping rate (2026-12-22); "SIGRANT2", the layout with the consolidation history (2026-12-15);
+// "SIGRANTT" the one before it.
+constexpr std::uint64_t kTestTag = 0x53494752414e5434ull;
+constexpr std::uint64_t kTestTagBeforeWallGroups = 0x53494752414e5433ull;
 constexpr std::uint64_t kTestTagBeforeDampingRate = 0x53494752414e5432ull;
 constexpr std::uint64_t kTestTagBeforeConsolidationHistory = 0x53494752414e5454ull;
 
@@ -458,6 +460,10 @@ void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
   if (tag == kTestTagBeforeDampingRate)
     in.fail("a test checkpoint of an older SiGran (before 2026-12-22's damping integration): run the test again "
             "from its prepared sample (remove this file and resume)");
+  if (tag == kTestTagBeforeWallGroups)
+    in.fail(
+        "a test checkpoint of an older SiGran (before 2026-12-23's wall-group forces): run the test again "
+        "from its prepared sample (remove this file and resume)");
   if (tag != kTestTag) in.fail("not a direct shear test checkpoint");
   sim.load(in);
   st.stage = in.get<std::int32_t>();
@@ -642,6 +648,12 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
       for (const Wall& w : sim.walls) {
         if (is_upper(w)) row.shear_force += w.force_from_particles.x;
         if (is_lower(w)) row.shear_force_lower -= w.force_from_particles.x;
+        // Each wall group on its own (a box of another design, or another code, measures them apart).
+        if (w.name == "platen") {
+          row.shear_force_platen += w.force_from_particles.x;
+        } else if (is_upper(w)) {
+          row.shear_force_upper_walls += w.force_from_particles.x;
+        }
       }
       row.normal_force = sim.walls[platen_index].force_from_particles.z;
       row.area_corrected = s.width * (s.length - d);
@@ -789,15 +801,17 @@ std::string shear_rows_csv(const std::vector<ShearRow>& rows) {
   os << "time_s,shear_displacement_m,shear_force_N,shear_force_lower_N,normal_force_N,area_corrected_m2,"
         "tau_nominal_Pa,tau_corrected_Pa,sigma_n_Pa,stress_ratio,vertical_displacement_m,solid_fraction,"
         "coordination,kinetic_J,elastic_J,boundary_work_J,gravity_work_J,dissipated_sliding_J,"
-        "dissipated_rolling_J,dissipated_damping_J,closure_error_J\n";
+        "dissipated_rolling_J,dissipated_damping_J,closure_error_J,shear_force_upper_walls_N,shear_force_"
+        "platen_N\n";
   for (const ShearRow& r : rows) {
     const EnergyReport& e = r.energy;
     os << r.time << ',' << r.shear_displacement << ',' << r.shear_force << ',' << r.shear_force_lower << ','
        << r.normal_force << ',' << r.area_corrected << ',' << r.tau_nominal << ',' << r.tau_corrected << ','
-       << r.sigma_n << ',' << r.stress_ratio << ',' << r.vertical_displacement << ',' << r.solid_fraction << ','
-       << r.coordination << ',' << e.now.kinetic() << ',' << e.now.elastic() << ',' << e.books.boundary_work << ','
-       << e.books.gravity_work << ',' << e.books.sliding << ',' << e.books.rolling << ',' << e.books.damping << ','
-       << e.closure_error() << '\n';
+       << r.sigma_n << ',' << r.stress_ratio << ',' << r.vertical_displacement << ',' << r.solid_fraction
+       << ',' << r.coordination << ',' << e.now.kinetic() << ',' << e.now.elastic() << ','
+       << e.books.boundary_work << ',' << e.books.gravity_work << ',' << e.books.sliding << ','
+       << e.books.rolling << ',' << e.books.damping << ',' << e.closure_error() << ','
+       << r.shear_force_upper_walls << ',' << r.shear_force_platen << '\n';
   }
   return os.str();
 }

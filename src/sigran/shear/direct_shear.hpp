@@ -149,6 +149,7 @@ Simulation prepare_sample(const DirectShearSpec& spec, SampleReport& report, con
 struct ShearRow {
   double time = 0, shear_displacement = 0;            // s, m
   double shear_force = 0, shear_force_lower = 0;      // N: on the upper half + platen; on the lower half
+  double shear_force_upper_walls = 0, shear_force_platen = 0;  // N: the two parts of shear_force
   double normal_force = 0;                            // N, on the platen
   double area_corrected = 0;                          // m^2, W (L - d)
   double tau_nominal = 0, tau_corrected = 0, sigma_n = 0;  // Pa
