@@ -2,6 +2,7 @@
 # The include graph of src/sigran between its folders (core, contact, solver, ...), read from the
 # `#include "sigran/<folder>/..."` lines: every folder's dependencies and every cycle between folders.
 # Usage: scripts/include_graph.py [--check] [--dot FILE]; --check exits 1 when there is a cycle.
+"""The include graph between the folders of src/sigran, and its cycles."""
 import argparse
 import pathlib
 import re

@@ -2,9 +2,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Labels (`ctest -L unit`): unit (the unit_tests executable and the include-graph check, seconds in all), validation (physics
-# against analytic solutions, conservation laws and reference runs), cli (the program end to end and the
-# scripts on its outputs), bench (the peer comparison).
+# Labels (`ctest -L unit`): unit (the unit_tests executable and the include-graph check, seconds in all),
+# validation (physics against analytic solutions, conservation laws and reference runs), cli (the program
+# end to end), output (output files read back by the scripts and by VTK), bench (the peer comparison).
 function(sigran_test name label)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE sigran sigran_warnings GTest::gtest_main)
@@ -212,10 +212,20 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
                    ${PROJECT_SOURCE_DIR}/examples ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/bad_inputs)
 endif()
 
-# Every test added by name in this directory runs the program or a script on its outputs.
+# The tests added by name here: cli.* run the program end to end; analysis.* and micro.* write output files
+# and read them back with the scripts and VTK's own reader (label output).
 get_property(sigran_named_tests DIRECTORY PROPERTY TESTS)
-set_tests_properties(${sigran_named_tests} PROPERTIES LABELS cli)
+foreach(t IN LISTS sigran_named_tests)
+  if(t MATCHES "^cli\\.")
+    set_tests_properties(${t} PROPERTIES LABELS cli)
+  else()
+    set_tests_properties(${t} PROPERTIES LABELS output)
+  endif()
+endforeach()
 
 # The folders of src/sigran include each other without a cycle (scripts/include_graph.py names any).
-add_test(NAME layout.no_include_cycles COMMAND ${SIGRAN_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/include_graph.py --check)
-set_tests_properties(layout.no_include_cycles PROPERTIES LABELS unit)
+if(EXISTS ${SIGRAN_PLOT_PYTHON})
+  add_test(NAME layout.no_include_cycles
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/include_graph.py --check)
+  set_tests_properties(layout.no_include_cycles PROPERTIES LABELS unit)
+endif()

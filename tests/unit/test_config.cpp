@@ -1,4 +1,4 @@
-// Scenario files (io/scenario.hpp) and run directories (io/run_output.hpp): a valid scenario builds the
+// Scenario files (scene/scenario.hpp) and run directories (scene/run_output.hpp): a valid scenario builds the
 // expected simulation; each kind of bad input is refused with one line naming file, line and key;
 // overrides apply or are refused; a run directory never overwrites earlier results.
 #include <gtest/gtest.h>

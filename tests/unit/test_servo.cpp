@@ -121,7 +121,7 @@ TEST(StiffnessServo, ApproachesAtItsCapThenSettlesOnTheTarget) {
   const double target = 600.0, cap = 2.0, mass = 0.09, dt = 5e-8;  // N, m/s, kg, s: the paper's box
   const ModelBed bed{1e-3, 3e7, 2e-5};  // 1 mm of free travel; 3e7 N/m at 20 um into the bed
   // The initial estimate 2.2 times too stiff (4.5e7 N/m at the target): the measured stiffness, which may
-  // differ from it by up to a factor 3 either way, must take over.
+  // lie between a tenth and 3 times the estimate, must take over.
   StiffnessServo servo(target, cap, mass, 1e8);
   double travel = 0.0, speed = 0.0;
   int steps = 0, reached = -1, steps_at_cap = 0;
@@ -146,6 +146,30 @@ TEST(StiffnessServo, ApproachesAtItsCapThenSettlesOnTheTarget) {
   // The tangent near the target, not the 10x estimate: within a factor 2 of the bed's (it is measured
   // over a half response time below the target).
   EXPECT_GT(servo.stiffness(), 0.5 * bed.tangent(z_target));
+  EXPECT_LT(servo.stiffness(), 2.0 * bed.tangent(z_target));
+}
+
+// A bed five times softer at the target than the elastic estimate (as a poured bed that compacts as it
+// is loaded): the stiffness in use follows the bed's tangent below a third of the estimate (the floor
+// before 2026-12-23, which held it at 1.7 times the bed's), down to a tenth of it.
+TEST(StiffnessServo, MeasuredStiffnessMayFallToATenthOfTheEstimate) {
+  const double target = 600.0, cap = 2.0, mass = 0.09, dt = 5e-8;  // N, m/s, kg, s
+  const ModelBed bed{1e-4, 3e7, 2e-5};                             // tangent 4.5e7 N/m at the target
+  const double estimate = 5.0 * 4.5e7;
+  StiffnessServo servo(target, cap, mass, estimate);
+  double travel = 0.0;
+  int reached = -1;
+  for (int step = 0; step < 60000; ++step) {
+    const double f = bed.load(travel);
+    travel -= servo.velocity(platen_loaded(f), 0.0, dt).z * dt;
+    if (reached < 0 && std::fabs(f / target - 1.0) < 0.01) reached = step;
+  }
+  const double z_target = bed.gap + bed.z_ref;  // F(z_ref) = k_ref z_ref = the target
+  std::printf("  within 1 %% after %d steps; stiffness in use %.3e N/m (estimate %.3e, tangent %.3e)\n",
+              reached, servo.stiffness(), estimate, bed.tangent(z_target));
+  EXPECT_GT(reached, 0);
+  EXPECT_LT(servo.stiffness(), estimate / 3.0);
+  EXPECT_GE(servo.stiffness(), estimate / 10.0);
   EXPECT_LT(servo.stiffness(), 2.0 * bed.tangent(z_target));
 }
 

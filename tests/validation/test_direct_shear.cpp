@@ -68,11 +68,11 @@ TEST(DirectShear, SmallSampleHoldsStressAndLosesNoParticle) {
   EXPECT_LT(std::fabs(last.energy.closure_error()), 0.01 * last.energy.input());
   EXPECT_GT(peak, 0.3);  // a frictional granular sample resists: 0.3-1 for beads at mu = 0.2
   EXPECT_LT(peak, 1.2);
-  // The wall groups' shear forces add up to the recorded one (summed in another order: round-off), and
-  // the upper half's walls, not the platen, carry most of it once the sample is sheared.
+  // The wall groups apart: the platen's shear force is friction on its face, so Coulomb bounds it by
+  // wall_friction times the normal force it carries (the platen's own column would break the bound if it
+  // held the upper walls' share); the upper half's walls carry the rest, most of it once sheared.
   for (const ShearRow& row : r.rows)
-    EXPECT_NEAR(row.shear_force_upper_walls + row.shear_force_platen, row.shear_force,
-                1e-12 * (std::fabs(row.shear_force_upper_walls) + std::fabs(row.shear_force_platen) + 1e-30));
+    EXPECT_LE(std::fabs(row.shear_force_platen), spec.wall_friction * row.normal_force * (1.0 + 1e-9));
   EXPECT_GT(std::fabs(last.shear_force_upper_walls), std::fabs(last.shear_force_platen));
 }
 

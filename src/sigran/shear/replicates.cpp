@@ -274,7 +274,11 @@ double sample_solid_fraction(const fs::path& directory) {
   const std::string key = "\"solid_fraction\":";
   for (std::string line; std::getline(in, line);) {
     const std::size_t at = line.find(key);
-    if (at != std::string::npos) return std::strtod(line.c_str() + at + key.size(), nullptr);
+    if (at == std::string::npos) continue;
+    const char* begin = line.c_str() + at + key.size();
+    char* end = nullptr;
+    const double value = std::strtod(begin, &end);
+    return end == begin ? std::numeric_limits<double>::quiet_NaN() : value;
   }
   return std::numeric_limits<double>::quiet_NaN();
 }

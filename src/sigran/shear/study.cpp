@@ -335,8 +335,10 @@ std::string study_markdown(const std::vector<StudyPointResult>& results, const s
           "sample solid fraction |\n|---|---|---|---|---|---|---|---|---|\n";
     for (std::size_t k = first; k < last; ++k) {
       const std::vector<double>& f = results[k].summary.sample_solid_fractions;
-      const std::string fraction =
-          f.empty() ? std::string("–") : fmt::format("{:.4f} ± {:.4f}", spread_of(f).mean, spread_of(f).sd);
+      const std::string fraction = f.empty() ? std::string("–")
+                                   : f.size() < 2
+                                       ? fmt::format("{:.4f}", f.front())
+                                       : fmt::format("{:.4f} ± {:.4f}", spread_of(f).mean, spread_of(f).sd);
       for (const ReplicateRow& row : results[k].summary.rows)
         md << fmt::format(
             "| {} | {:g} kPa | {} | {:.3f} ± {:.3f} | {:.2f} ± {:.2f} | {:.2f} ± {:.2f} | {:.2f} ± {:.2f} | "
