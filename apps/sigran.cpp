@@ -336,7 +336,7 @@ int calibrate(const std::string& file, const std::vector<std::string>& sets, con
 // (src/sigran/shear/series.hpp) into a run directory.
 int shear(const std::string& file, std::vector<std::string> overrides, const std::string& out_dir, bool force,
           int threads, bool quiet, bool dry_run, const std::string& program, bool resume = false,
-          double checkpoint_minutes = 10.0) {
+          double checkpoint_minutes = 10.0, const std::string& sample_dir = "") {
   if (!out_dir.empty()) overrides.push_back("output.directory=" + toml_string(out_dir));
   if (threads >= 0) overrides.push_back("test.threads=" + std::to_string(threads));
   sigran::ShearSeriesConfig cfg;
@@ -345,6 +345,33 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
   } catch (const sigran::ConfigError& e) {
     error_line(e.what());
     return 2;
+  }
+  if (!sample_dir.empty()) {
+    // Checked before anything is written: the directory holds a prepared sample, made by the same
+    // box, grains, walls, sample and contact settings; one sample is one series, not replicates.
+    const std::string ckpt = (std::filesystem::path(sample_dir) / "checkpoint" / "sample.ckpt").string();
+    const std::string there = (std::filesystem::path(sample_dir) / "config.toml").string();
+    if (cfg.replicates > 1) {
+      error_line(file + ": key 'test.replicates': " + std::to_string(cfg.replicates) +
+                 " replicates need their own samples; --sample starts one series (--replicates 1)");
+      return 2;
+    }
+    if (!std::filesystem::is_regular_file(ckpt) || !std::filesystem::is_regular_file(there)) {
+      error_line("--sample " + sample_dir + ": no prepared sample there (needs config.toml and " + ckpt +
+                 ")");
+      return 2;
+    }
+    try {
+      const std::string d = sigran::prepared_sample_mismatch(
+          cfg.resolved, sigran::parse_toml(sigran::read_text_file(there, "configuration"), there));
+      if (!d.empty()) {
+        error_line("--sample " + sample_dir + ": its sample was prepared otherwise: " + d);
+        return 2;
+      }
+    } catch (const sigran::ConfigError& e) {
+      error_line(e.what());
+      return 2;
+    }
   }
   if (cfg.replicates > 1)
     return shear_replicates(file, cfg, force, quiet, dry_run, program, resume, checkpoint_minutes);
@@ -360,6 +387,7 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
   req.force = force;
   req.quiet = quiet;
   req.resume = resume;
+  req.sample_from = sample_dir;
   req.checkpoint_interval_s = 60.0 * checkpoint_minutes;
   req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
   stop_on_signals();
@@ -438,6 +466,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 1000));
   shear_cmd->add_option("--jobs", jobs, "replicate processes at a time (0: one per core; sets test.jobs)")
       ->check(CLI::Range(0, 256));
+  std::string sample_dir;
+  shear_cmd->add_option(
+      "--sample", sample_dir,
+      "start the tests from the prepared sample of this run directory (one made by the same "
+      "box, grain, wall, sample and contact settings) instead of preparing one");
   shear_cmd->add_flag("--dry-run", dry_run,
                       "check the configuration, print the size and the estimate, run nothing");
 
@@ -525,7 +558,8 @@ int main(int argc, char** argv) {
     if (*shear_cmd) {
       if (replicates > 0) sets.push_back("test.replicates=" + std::to_string(replicates));
       if (jobs >= 0) sets.push_back("test.jobs=" + std::to_string(jobs));
-      return shear(file, sets, out_dir, force, threads, quiet, dry_run, argv[0], false, checkpoint_minutes);
+      return shear(file, sets, out_dir, force, threads, quiet, dry_run, argv[0], false, checkpoint_minutes,
+                   sample_dir);
     }
     if (*calibrate_cmd)
       return calibrate(file, sets, out_dir, force, threads, jobs, quiet, cal, argv[0], checkpoint_minutes);

@@ -212,6 +212,15 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
                    ${PROJECT_SOURCE_DIR}/examples ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/bad_inputs)
 endif()
 
+# A prepared sample reused by another run (`sigran shear --sample DIR`): the same bytes as one series'
+# tests; a sample made otherwise, replicates or no sample refused with one line, exit 2, nothing written.
+if(EXISTS ${SIGRAN_PLOT_PYTHON})
+  add_test(NAME cli.shear_sample_reused
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_sample_reuse.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/sample_reuse)
+  set_tests_properties(cli.shear_sample_reused PROPERTIES TIMEOUT 300 ENVIRONMENT "OMP_NUM_THREADS=1")
+endif()
+
 # The tests added by name here: cli.* run the program end to end; analysis.* and micro.* write output files
 # and read them back with the scripts and VTK's own reader (label output).
 get_property(sigran_named_tests DIRECTORY PROPERTY TESTS)

@@ -272,6 +272,14 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
     sample.load(in);
     in.get(out.sample);
     log << "resuming " << req.directory.string() << " from its prepared sample (" << sample_file.string() << ")\n";
+  } else if (!req.sample_from.empty()) {
+    const fs::path from = req.sample_from / "checkpoint" / "sample.ckpt";
+    const std::string payload = read_checkpoint(from);
+    BinaryReader in(payload, "checkpoint " + from.string());
+    sample.load(in);
+    in.get(out.sample);
+    write_checkpoint(sample_file, payload);  // this run's own, for a resume
+    log << "the prepared sample of " << req.sample_from.string() << " (" << from.string() << ")\n";
   } else {
     // Checkpointed at every layer boundary; a stop during a layer restarts that layer on resume.
     line.set_prefix("sample: ");

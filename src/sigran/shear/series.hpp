@@ -28,6 +28,9 @@ struct SeriesRequest {
   double checkpoint_interval_s = 600.0;
   std::function<bool()> stop_requested;  // polled every step: true writes a checkpoint, throws Interrupted
   bool resume = false;                   // continue the series in `directory` from its checkpoints
+  // A run directory whose prepared sample (checkpoint/sample.ckpt) replaces the preparation; its
+  // configuration must have made the same sample (prepared_sample_mismatch, checked by the caller).
+  std::filesystem::path sample_from;
 };
 
 struct SeriesOutcome {

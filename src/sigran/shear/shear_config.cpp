@@ -3,13 +3,13 @@
 // displacement, record interval, box against the grain size), each located at the key it is about.
 #include "sigran/shear/shear_config.hpp"
 
-#include <cstdio>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -403,6 +403,45 @@ ShearSeriesConfig parse_shear_config(std::string_view text, const std::string& f
   toml::table root = parse_toml(text, file);
   apply_overrides(root, overrides, kSchema);
   return build(std::move(root), file, overrides);
+}
+
+namespace {
+std::string node_text(const toml::node* n) {
+  if (n == nullptr) return "absent";
+  std::ostringstream os;
+  n->visit([&](const auto& v) { os << toml::toml_formatter{v}; });
+  return os.str();
+}
+
+// The first key under `prefix` whose value differs between the two tables, in sorted key order.
+std::string first_difference(const toml::table& here, const toml::table& there, const std::string& prefix) {
+  std::set<std::string> keys;
+  for (const auto& [k, v] : here) keys.insert(std::string(k.str()));
+  for (const auto& [k, v] : there) keys.insert(std::string(k.str()));
+  for (const std::string& k : keys) {
+    const toml::node* a = here.get(k);
+    const toml::node* b = there.get(k);
+    const std::string name = prefix.empty() ? k : prefix + "." + k;
+    if (a != nullptr && b != nullptr && a->is_table() && b->is_table()) {
+      const std::string d = first_difference(*a->as_table(), *b->as_table(), name);
+      if (!d.empty()) return d;
+    } else if (const std::string ta = node_text(a), tb = node_text(b); ta != tb) {
+      return "key '" + name + "': " + tb + " there, " + ta + " here";
+    }
+  }
+  return "";
+}
+}  // namespace
+
+std::string prepared_sample_mismatch(const toml::table& here, const toml::table& there) {
+  static const toml::table empty;
+  for (const char* section : {"box", "grain", "wall", "sample", "contact"}) {
+    const toml::table* a = here.get_as<toml::table>(section);
+    const toml::table* b = there.get_as<toml::table>(section);
+    const std::string d = first_difference(a ? *a : empty, b ? *b : empty, section);
+    if (!d.empty()) return d;
+  }
+  return "";
 }
 
 ShearSeriesConfig load_shear_config(const std::string& path, const std::vector<std::string>& overrides) {

@@ -41,4 +41,10 @@ ShearSeriesConfig load_shear_config(const std::string& path, const std::vector<s
 // The sections and keys of the schema, as apply_overrides takes them.
 std::span<const OverrideSection> shear_config_schema();
 
+// A prepared sample can start the tests of another configuration when what made it is the same: the
+// sections [box], [grain], [wall], [sample] and [contact] of the two resolved configurations. Returns ""
+// when they agree, else the first key that differs with both values ("key 'box.width': 0.01 there, 0.02
+// here"; "absent" for a missing one).
+std::string prepared_sample_mismatch(const toml::table& here, const toml::table& there);
+
 }  // namespace sigran
