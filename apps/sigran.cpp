@@ -356,6 +356,14 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
                  " replicates need their own samples; --sample starts one series (--replicates 1)");
       return 2;
     }
+    std::error_code ec_a, ec_b;
+    if (std::filesystem::weakly_canonical(sample_dir, ec_a) ==
+            std::filesystem::weakly_canonical(cfg.output_directory, ec_b) &&
+        !ec_a && !ec_b) {
+      error_line("--sample " + sample_dir + ": that is this run's own directory (a new run would clear its "
+                 "checkpoints; to continue it: sigran resume " + sample_dir + ")");
+      return 2;
+    }
     if (!std::filesystem::is_regular_file(ckpt) || !std::filesystem::is_regular_file(there)) {
       error_line("--sample " + sample_dir + ": no prepared sample there (needs config.toml and " + ckpt +
                  ")");

@@ -56,11 +56,18 @@ refused = os.path.join(WORK, "refused")
 for extra, expect in ((["--set", "box.width=0.012", "--sample", first], "key 'box.width': 0.01 there, 0.012 here"),
                       (["--set", "sample.seed=2", "--sample", first], "key 'sample.seed'"),
                       (["--replicates", "2", "--sample", first], "key 'test.replicates'"),
-                      (["--sample", os.path.join(WORK, "nothing")], "no prepared sample there")):
+                      (["--sample", os.path.join(WORK, "nothing")], "no prepared sample there"),
+                      (["--sample", refused], "this run's own directory")):
     p = run(refused, *extra)
     lines = p.stderr.strip().splitlines()
     if p.returncode != 2 or len(lines) != 1 or expect not in lines[0] or not lines[0].startswith("sigran: error: "):
         fail(f"{extra}: exit {p.returncode}, stderr {p.stderr!r}; expected one line with {expect!r} and exit 2")
     if os.path.exists(refused):
         fail(f"{extra}: refused, but {refused} was written")
-print("check_sample_reuse: the reused sample gives the series' bytes; 4 kinds of bad --sample refused")
+# Its own directory as the sample, with --force: refused before its checkpoints are cleared.
+p = run(first, "--sample", first, "--force")
+if p.returncode != 2 or "this run's own directory" not in p.stderr:
+    fail(f"--sample of the run's own directory: exit {p.returncode}, {p.stderr!r}")
+if not os.path.isfile(os.path.join(first, "checkpoint", "sample.ckpt")):
+    fail("--sample of the run's own directory cleared its prepared sample")
+print("check_sample_reuse: the reused sample gives the series' bytes; 6 kinds of bad --sample refused")
