@@ -90,10 +90,11 @@ int run(const std::string& file, std::vector<std::string> overrides, const std::
   if (!quiet)
     fmt::print(
         stderr,
-        "sigran: {}: {} particles, {} walls, dt = {:.3g} s ({:.2f} of the Rayleigh step {:.3g} s), {} steps; "
+        "sigran: {}: {} particles, {} walls, dt = {:.3g} s ({:.2f} of the critical step {:.3g} s), {} steps; "
         "estimated {} on {} thread{} (assuming {:.0e} particle-steps/s per thread) -> {}\n",
         sc.name, sim.particles.size(), sim.walls.size(), sim.time_step,
-        sim.rayleigh_limit() > 0.0 ? sim.time_step / sim.rayleigh_limit() : 0.0, sim.rayleigh_limit(), steps,
+        sim.critical_time_step() > 0.0 ? sim.time_step / sim.critical_time_step() : 0.0,
+        sim.critical_time_step(), steps,
         sigran::format_duration(particle_steps / (assumed_particle_steps_per_thread * n_threads)), n_threads,
         n_threads == 1 ? "" : "s", assumed_particle_steps_per_thread, output->directory().string());
 

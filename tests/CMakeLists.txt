@@ -77,6 +77,11 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_books.py $<TARGET_FILE:sigran_cli>
                    ${PROJECT_SOURCE_DIR}/examples/deposition.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/books_deposition
                    --set simulation.duration=0.1)
+  # The same deposition with the linear spring-dashpot model.
+  add_test(NAME cli.example_books_close.deposition_linear
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_books.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples/deposition_linear.toml
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/books_deposition_linear --set simulation.duration=0.1)
 endif()
 
 # Direct shear series: the configuration is checked and sized without running (--dry-run); a bad

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "sigran/contact/linear_spring_dashpot.hpp"
 #include "sigran/scene/run_output.hpp"
 #include "sigran/scene/scenario.hpp"
 
@@ -127,7 +128,7 @@ TEST(Scenario, ValidScenarioBuildsTheSimulation) {
   EXPECT_EQ(sim.walls[0].motion, WallMotion::Fixed);
   EXPECT_DOUBLE_EQ(sim.walls[0].n.z, 1.0);
   EXPECT_DOUBLE_EQ(sim.gravity.z, -9.81);
-  EXPECT_NEAR(sim.time_step, 0.2 * sim.rayleigh_limit(), 1e-18);
+  EXPECT_NEAR(sim.time_step, 0.2 * sim.critical_time_step(), 1e-18);
   EXPECT_DOUBLE_EQ(sim.particles.velocity[1].z, -0.1);
   for (std::size_t i = 2; i < sim.particles.size(); ++i) {
     EXPECT_GE(sim.particles.radius[i], 3e-4);
@@ -199,51 +200,113 @@ INSTANTIATE_TEST_SUITE_P(
     Scenario, BadInput,
     ::testing::Values(
         BadCase{"unknown root key", "", "colour = 1 #<-\n", "colour"},
-        BadCase{"unknown section key", "duration = 1e-3", "duration = 1e-3\nduraton = 2 #<-", "simulation.duraton"},
-        BadCase{"unknown key in an array entry", "poisson_ratio = 0.21", "poisson = 0.21 #<-", "materials.0.poisson"},
+        BadCase{"unknown section key", "duration = 1e-3", "duration = 1e-3\nduraton = 2 #<-",
+                "simulation.duraton"},
+        BadCase{"unknown key in an array entry", "poisson_ratio = 0.21", "poisson = 0.21 #<-",
+                "materials.0.poisson"},
         BadCase{"wrong type", "duration = 1e-3", "duration = \"fast\" #<-", "simulation.duration"},
-        BadCase{"vector of two", "gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, -9.81] #<-", "simulation.gravity"},
-        BadCase{"negative radius", "velocity = [0.0, 0.0, -0.1]\nradius = 5e-4", "velocity = [0.0, 0.0, -0.1]\nradius = -5e-4 #<-",
-                "particles.1.radius"},
-        BadCase{"missing radius", "[[particles]]\nname = \"a\"\nmaterial = \"glass\"\nposition = [0.002, 0.005, 0.002]\nradius = 5e-4",
-                "[[particles]] #<-\nname = \"a\"\nmaterial = \"glass\"\nposition = [0.002, 0.005, 0.002]", "particles.0.radius"},
-        BadCase{"zero Young's modulus", "youngs_modulus = 5e6", "youngs_modulus = 0 #<-", "materials.0.youngs_modulus"},
-        BadCase{"Poisson ratio 0.5", "poisson_ratio = 0.3", "poisson_ratio = 0.5 #<-", "materials.1.poisson_ratio"},
+        BadCase{"vector of two", "gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, -9.81] #<-",
+                "simulation.gravity"},
+        BadCase{"negative radius", "velocity = [0.0, 0.0, -0.1]\nradius = 5e-4",
+                "velocity = [0.0, 0.0, -0.1]\nradius = -5e-4 #<-", "particles.1.radius"},
+        BadCase{"missing radius",
+                "[[particles]]\nname = \"a\"\nmaterial = \"glass\"\nposition = [0.002, 0.005, 0.002]\nradius "
+                "= 5e-4",
+                "[[particles]] #<-\nname = \"a\"\nmaterial = \"glass\"\nposition = [0.002, 0.005, 0.002]",
+                "particles.0.radius"},
+        BadCase{"zero Young's modulus", "youngs_modulus = 5e6", "youngs_modulus = 0 #<-",
+                "materials.0.youngs_modulus"},
+        BadCase{"Poisson ratio 0.5", "poisson_ratio = 0.3", "poisson_ratio = 0.5 #<-",
+                "materials.1.poisson_ratio"},
         BadCase{"negative density", "density = 2450.0", "density = -1.0 #<-", "materials.0.density"},
-        BadCase{"duplicate material", "name = \"steel\"\nyoungs", "name = \"glass\" #<-\nyoungs", "materials.1.name"},
-        BadCase{"negative friction", "sliding_friction = 0.2", "sliding_friction = -0.2 #<-", "interactions.0.sliding_friction"},
-        BadCase{"restitution above one", "sliding_friction = 0.3\ndamping_ratio = 1.0", "sliding_friction = 0.3\nrestitution = 1.5 #<-",
-                "interactions.1.restitution"},
+        BadCase{"duplicate material", "name = \"steel\"\nyoungs", "name = \"glass\" #<-\nyoungs",
+                "materials.1.name"},
+        BadCase{"negative friction", "sliding_friction = 0.2", "sliding_friction = -0.2 #<-",
+                "interactions.0.sliding_friction"},
+        BadCase{"restitution above one", "sliding_friction = 0.3\ndamping_ratio = 1.0",
+                "sliding_friction = 0.3\nrestitution = 1.5 #<-", "interactions.1.restitution"},
         BadCase{"both damping settings", "sliding_friction = 0.3\ndamping_ratio = 1.0",
-                "sliding_friction = 0.3\ndamping_ratio = 1.0\nrestitution = 0.5 #<-", "interactions.1.restitution"},
+                "sliding_friction = 0.3\ndamping_ratio = 1.0\nrestitution = 0.5 #<-",
+                "interactions.1.restitution"},
         BadCase{"unknown restitution model", "sliding_friction = 0.3\ndamping_ratio = 1.0",
-                "sliding_friction = 0.3\nrestitution = 0.5\nrestitution_model = \"tsuji\" #<-", "interactions.1.restitution_model"},
-        BadCase{"pair listed twice", "materials = [\"glass\", \"steel\"]", "materials = [\"glass\", \"glass\"] #<-", "interactions.1.materials"},
-        BadCase{"unknown particle material", "name = \"a\"\nmaterial = \"glass\"", "name = \"a\"\nmaterial = \"sand\" #<-",
-                "particles.0.material"},
-        BadCase{"overlapping explicit particles", "position = [0.004, 0.005, 0.002]", "position = [0.0025, 0.005, 0.002] #<-",
-                "particles.1.position"},
-        BadCase{"particle outside the domain", "position = [0.002, 0.005, 0.002]", "position = [0.02, 0.005, 0.002] #<-",
-                "particles.0.position"},
-        BadCase{"particle inside a wall", "position = [0.002, 0.005, 0.002]", "position = [0.002, 0.005, 0.0003] #<-",
-                "particles.0.position"},
-        BadCase{"time step above Rayleigh", "duration = 1e-3", "duration = 1e-3\ntime_step = 1e-3 #<-", "simulation.time_step"},
+                "sliding_friction = 0.3\nrestitution = 0.5\nrestitution_model = \"tsuji\" #<-",
+                "interactions.1.restitution_model"},
+        BadCase{"unknown contact model", "sliding_friction = 0.3\ndamping_ratio = 1.0",
+                "sliding_friction = 0.3\ndamping_ratio = 1.0\nmodel = \"jkr\" #<-", "interactions.1.model"},
+        BadCase{"stiffness given to a Hertz pair", "sliding_friction = 0.3\ndamping_ratio = 1.0",
+                "sliding_friction = 0.3\ndamping_ratio = 1.0\nnormal_stiffness = 1e5 #<-",
+                "interactions.1.normal_stiffness"},
+        BadCase{
+            "negative linear stiffness", "sliding_friction = 0.3\ndamping_ratio = 1.0",
+            "sliding_friction = 0.3\ndamping_ratio = 0.5\nmodel = \"linear\"\nnormal_stiffness = -1e5 #<-",
+            "interactions.1.normal_stiffness"},
+        BadCase{"linear damping ratio of one", "sliding_friction = 0.3\ndamping_ratio = 1.0",
+                "sliding_friction = 0.3\nmodel = \"linear\"\nnormal_stiffness = 1e5\ndamping_ratio = 1.0 #<-",
+                "interactions.1.damping_ratio"},
+        BadCase{"linear restitution too low", "sliding_friction = 0.3\ndamping_ratio = 1.0",
+                "sliding_friction = 0.3\nmodel = \"linear\"\nnormal_stiffness = 1e5\nrestitution = 0.1 #<-",
+                "interactions.1.restitution"},
+        BadCase{"restitution model with linear", "sliding_friction = 0.3\ndamping_ratio = 1.0",
+                "sliding_friction = 0.3\nmodel = \"linear\"\nnormal_stiffness = 1e5\nrestitution = 0.5\n"
+                "restitution_model = \"hertz\" #<-",
+                "interactions.1.restitution_model"},
+        BadCase{"pair listed twice", "materials = [\"glass\", \"steel\"]",
+                "materials = [\"glass\", \"glass\"] #<-", "interactions.1.materials"},
+        BadCase{"unknown particle material", "name = \"a\"\nmaterial = \"glass\"",
+                "name = \"a\"\nmaterial = \"sand\" #<-", "particles.0.material"},
+        BadCase{"overlapping explicit particles", "position = [0.004, 0.005, 0.002]",
+                "position = [0.0025, 0.005, 0.002] #<-", "particles.1.position"},
+        BadCase{"particle outside the domain", "position = [0.002, 0.005, 0.002]",
+                "position = [0.02, 0.005, 0.002] #<-", "particles.0.position"},
+        BadCase{"particle inside a wall", "position = [0.002, 0.005, 0.002]",
+                "position = [0.002, 0.005, 0.0003] #<-", "particles.0.position"},
+        BadCase{"time step above Rayleigh", "duration = 1e-3", "duration = 1e-3\ntime_step = 1e-3 #<-",
+                "simulation.time_step"},
         BadCase{"region too small for the count", "count = 40", "count = 4000 #<-", "generate.0.count"},
-        BadCase{"count and solid fraction", "count = 40", "count = 40\nsolid_fraction = 0.1 #<-", "generate.0.solid_fraction"},
-        BadCase{"radius_max below radius_min", "radius_max = 5e-4", "radius_max = 2e-4 #<-", "generate.0.radius_max"},
+        BadCase{"count and solid fraction", "count = 40", "count = 40\nsolid_fraction = 0.1 #<-",
+                "generate.0.solid_fraction"},
+        BadCase{"radius_max below radius_min", "radius_max = 5e-4", "radius_max = 2e-4 #<-",
+                "generate.0.radius_max"},
         BadCase{"non-orthogonal wall axes", "v = [0.0, 1.0, 0.0]", "v = [0.5, 1.0, 0.0] #<-", "walls.0.v"},
-        BadCase{"unknown wall motion", "thickness = 1e-3", "thickness = 1e-3\nmotion = \"wobble\" #<-", "walls.0.motion"},
-        BadCase{"velocity on a fixed wall", "thickness = 1e-3", "thickness = 1e-3\nvelocity = [0.0, 0.0, 1.0] #<-", "walls.0.velocity"},
-        BadCase{"track name not found", "track = [\"a\", \"b\"]", "track = [\"a\", \"c\"] #<-", "output.track"},
-        BadCase{"periodic flags of the wrong type", "max = [0.01, 0.01, 0.01]", "max = [0.01, 0.01, 0.01]\nperiodic = [1, 0, 0] #<-",
-                "domain.periodic"},
-        BadCase{"domain max below min", "max = [0.01, 0.01, 0.01]", "max = [0.01, -0.01, 0.01] #<-", "domain.max"}),
+        BadCase{"unknown wall motion", "thickness = 1e-3", "thickness = 1e-3\nmotion = \"wobble\" #<-",
+                "walls.0.motion"},
+        BadCase{"velocity on a fixed wall", "thickness = 1e-3",
+                "thickness = 1e-3\nvelocity = [0.0, 0.0, 1.0] #<-", "walls.0.velocity"},
+        BadCase{"track name not found", "track = [\"a\", \"b\"]", "track = [\"a\", \"c\"] #<-",
+                "output.track"},
+        BadCase{"periodic flags of the wrong type", "max = [0.01, 0.01, 0.01]",
+                "max = [0.01, 0.01, 0.01]\nperiodic = [1, 0, 0] #<-", "domain.periodic"},
+        BadCase{"domain max below min", "max = [0.01, 0.01, 0.01]", "max = [0.01, -0.01, 0.01] #<-",
+                "domain.max"}),
     [](const ::testing::TestParamInfo<BadCase>& param_info) {
       std::string name = param_info.param.what;
       for (char& ch : name)
         if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
       return name;
     });
+
+TEST(Scenario, LinearPairsTakeTheirStiffnessAndTheirOwnRestitution) {
+  const std::string text =
+      replaced(kBase, "sliding_friction = 0.3\ndamping_ratio = 1.0",
+               "sliding_friction = 0.3\nmodel = \"linear\"\nnormal_stiffness = 1e5\nrestitution = 0.5");
+  const Scenario sc = parse_scenario(text, "linear.toml");
+  const PairParams& gs = sc.simulation.pairs(0, 1);
+  EXPECT_EQ(gs.contact_model(), ContactModel::LinearSpringDashpot);
+  EXPECT_DOUBLE_EQ(gs.normal_stiffness, 1e5);
+  EXPECT_DOUBLE_EQ(gs.tangential_stiffness, 2.0 / 7.0 * 1e5);
+  EXPECT_NEAR(linear::restitution_from_damping_ratio(gs.damping_ratio_normal), 0.5, 1e-12);
+  EXPECT_EQ(sc.simulation.pairs(0, 0).contact_model(), ContactModel::HertzMindlin);
+  // The glass pair stays Hertz: each bead's critical step is the smaller of its Rayleigh step and the
+  // linear wall pair's sqrt(m / k_n).
+  const Simulation& sim = sc.simulation;
+  double expected = 0.0;
+  for (std::size_t i = 0; i < sim.particles.size(); ++i) {
+    const double d = std::min(rayleigh_time_step(sim.particles.radius[i], sim.pairs.material(0)),
+                              std::sqrt(sim.particles.mass[i] / 1e5));
+    expected = i == 0 ? d : std::min(expected, d);
+  }
+  EXPECT_DOUBLE_EQ(critical_time_step(sim.particles, sim.walls, sim.pairs), expected);
+}
 
 // Cases whose line is a section header rather than the edited line, checked separately.
 TEST(Scenario, MissingPairIsLocatedAtTheInteractions) {
@@ -294,7 +357,7 @@ TEST(Overrides, ReplaceAndAddKeys) {
   EXPECT_DOUBLE_EQ(sc.duration, 0.5);
   EXPECT_DOUBLE_EQ(sc.simulation.pairs.material(0).youngs_modulus, 1e7);
   EXPECT_DOUBLE_EQ(sc.simulation.walls[0].velocity.z, -0.1);
-  EXPECT_NEAR(sc.simulation.time_step, 0.1 * sc.simulation.rayleigh_limit(), 1e-18);
+  EXPECT_NEAR(sc.simulation.time_step, 0.1 * sc.simulation.critical_time_step(), 1e-18);
   EXPECT_EQ(sc.output.directory, "runs/elsewhere");
   EXPECT_EQ(sc.simulation.particles.size(), 22u);
   // The resolved table records the overrides.

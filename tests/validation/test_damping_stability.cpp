@@ -73,8 +73,8 @@ TEST(DampingStability, ExplicitDashpotStableBelowItsBoundUnstableAbove) {
   const Simulation probe = squeezed_spinning_sphere(1e-9, Simulation::DampingIntegration::Explicit, 0.0);
   const double bound = explicit_bound();
   std::printf("  spin-mode bound of the explicit dashpot %.4e s = %.3f of the Rayleigh step %.4e s\n", bound,
-              bound / probe.rayleigh_limit(), probe.rayleigh_limit());
-  ASSERT_LT(bound, probe.rayleigh_limit());  // the damping, not the elasticity, limits the step here
+              bound / probe.critical_time_step(), probe.critical_time_step());
+  ASSERT_LT(bound, probe.critical_time_step());  // the damping, not the elasticity, limits the step here
   const double below = spin_left(0.95 * bound, Simulation::DampingIntegration::Explicit, 4000);
   const double above = spin_left(1.05 * bound, Simulation::DampingIntegration::Explicit, 4000);
   std::printf("  explicit: |w| / w0 after 4000 steps %.2e at 0.95 of the bound, %.2e at 1.05\n", below, above);
@@ -87,7 +87,7 @@ TEST(DampingStability, ExplicitDashpotStableBelowItsBoundUnstableAbove) {
 TEST(DampingStability, ImplicitDampingStableUpToTheRayleighStep) {
   const SingleThread one_thread;
   const Simulation probe = squeezed_spinning_sphere(1e-9, Simulation::DampingIntegration::Implicit, 0.0);
-  const double bound = explicit_bound(), rayleigh = probe.rayleigh_limit();
+  const double bound = explicit_bound(), rayleigh = probe.critical_time_step();
   for (const double dt : {1.05 * bound, 2.0 * bound, 0.2 * rayleigh, 0.9 * rayleigh}) {
     const double left = spin_left(dt, Simulation::DampingIntegration::Implicit, 4000);
     std::printf("  implicit at %.3f of the Rayleigh step (%.2f of the explicit bound): |w| / w0 %.2e\n",

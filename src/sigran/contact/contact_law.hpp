@@ -1,5 +1,6 @@
 // The complete contact law of physics.md, composed from its sub-models (one header each):
-//   hertz_normal.hpp, viscous_damping.hpp, mindlin_tangential.hpp, rolling_resistance.hpp.
+//   hertz_normal.hpp (or linear_spring_dashpot.hpp), viscous_damping.hpp, mindlin_tangential.hpp,
+//   rolling_resistance.hpp; the pair's model (contact_model.hpp) sets the stiffnesses' shape.
 // A stateless kernel: (pair parameters, contact geometry, history&) -> forces, torques and the energy
 // dissipated this step. It knows nothing of neighbour lists, walls, files or threads.
 //
@@ -15,6 +16,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "sigran/contact/contact_model.hpp"
 #include "sigran/contact/hertz_normal.hpp"
 #include "sigran/contact/mindlin_tangential.hpp"
 #include "sigran/contact/pair_table.hpp"
@@ -62,9 +64,13 @@ struct ContactForces {
   const double dn = g.overlap;
   // sqrt(R*) and sqrt(dn) serve K_n, k_s and k_t; c_t follows from sqrt(m* k_s) (PairConstants).
   const double sqrt_r = std::sqrt(g.r_eff), sqrt_dn = std::sqrt(dn);
+  // The model's stiffness shape (a select: the batch loop stays vectorised): Hertz-Mindlin's grow as
+  // sqrt(R* dn), the linear model's are constant.
+  const bool hertzian = c.hertzian != 0.0;
 
-  // Normal: Hertz spring + viscous damping, never attractive.
-  const double ks = c.normal_stiffness_per_sqrt_r * sqrt_r * sqrt_dn;  // F_cn / dn = K_n sqrt(dn)
+  // Normal: Hertz (or linear) spring + viscous damping, never attractive.
+  const double ks_hertz = c.normal_stiffness_coefficient * sqrt_r * sqrt_dn;  // F_cn / dn = K_n sqrt(dn)
+  const double ks = hertzian ? ks_hertz : c.normal_stiffness_coefficient;
   const double fn_el = ks * dn;                                        // K_n dn^(3/2)
   const double vn = dot(g.v_rel, n);
   const double sqrt_mks = std::sqrt(g.m_eff * ks);
@@ -76,7 +82,8 @@ struct ContactForces {
 
   // Tangential: Mindlin spring with history, viscous damping, Coulomb limit.
   const Vec3 vt = g.v_rel - vn * n;
-  const double kt = c.tangential_stiffness_per_sqrt_r * sqrt_r * sqrt_dn;  // 8 G* sqrt(R* dn)
+  const double kt_mindlin = c.tangential_stiffness_coefficient * sqrt_r * sqrt_dn;  // 8 G* sqrt(R* dn)
+  const double kt = hertzian ? kt_mindlin : c.tangential_stiffness_coefficient;
   double stiffness_loss = 0.0;
   const Vec3 carried = mindlin::carried_spring_force(h, n, kt, stiffness_loss);
   const Vec3 spring = carried - (kt * dt) * vt;

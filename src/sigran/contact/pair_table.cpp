@@ -1,25 +1,14 @@
-// Pair table: effective moduli (physics.md) and damping ratios for every material pair.
+// Pair table: effective moduli, the linear model's stiffnesses and damping ratios for every material pair.
 #include "sigran/contact/pair_table.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
+#include "sigran/contact/contact_model.hpp"
+#include "sigran/contact/linear_spring_dashpot.hpp"
 #include "sigran/contact/restitution.hpp"
 
 namespace sigran {
-
-PairConstants pair_constants(const PairParams& p) {
-  PairConstants c;
-  c.params = p;
-  c.normal_stiffness_per_sqrt_r = 4.0 / 3.0 * p.effective_youngs;
-  c.tangential_stiffness_per_sqrt_r = 8.0 * p.effective_shear;
-  c.normal_damping_per_sqrt_mk = 2.0 * p.damping_ratio_normal;
-  c.tangential_damping_per_sqrt_mk =  // E* = 0 (no material yet) would give 0/0
-      p.effective_youngs > 0.0
-          ? 2.0 * p.damping_ratio_tangential * std::sqrt(6.0 * p.effective_shear / p.effective_youngs)
-          : 0.0;
-  return c;
-}
 
 void PairTable::refresh_constants() {
   constants_.resize(params_.size());
@@ -62,6 +51,24 @@ void PairTable::set(int a, int b, const PairInput& in) {
   set_effective_moduli(a, b, p);
   p.sliding_friction = in.sliding_friction;
   p.rolling_friction = in.rolling_friction;
+  p.model = static_cast<std::int32_t>(contact_model(in.model).id);
+  if (in.model == ContactModel::LinearSpringDashpot) {
+    if (!(in.normal_stiffness > 0.0))
+      throw std::invalid_argument("linear contact: normal stiffness must be positive");
+    if (!(in.tangential_stiffness >= 0.0))
+      throw std::invalid_argument("linear contact: tangential stiffness must not be negative");
+    p.normal_stiffness = in.normal_stiffness;
+    p.tangential_stiffness =
+        in.tangential_stiffness > 0.0 ? in.tangential_stiffness : 2.0 / 7.0 * in.normal_stiffness;
+    // The restitution of the linear model's own (no-tension) dashpot, whatever mapping was named.
+    p.damping_ratio_normal = p.damping_ratio_tangential =
+        in.damping == DampingModel::DampingRatio ? in.damping_ratio
+                                                 : linear::damping_ratio_from_restitution(in.restitution);
+    params_[a * count_ + b] = p;
+    params_[b * count_ + a] = p;
+    refresh_constants();
+    return;
+  }
   switch (in.damping) {
     case DampingModel::DampingRatio:
       p.damping_ratio_normal = p.damping_ratio_tangential = in.damping_ratio;

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "sigran/contact/hertz_normal.hpp"
+#include "sigran/contact/contact_model.hpp"
 #include "sigran/solver/simulation.hpp"
 
 namespace sigran {
@@ -15,7 +15,7 @@ namespace {
 
 // The force the contact law applied at the last step, from its history and the current overlap.
 void fill_forces(ContactRecord& c, const PairParams& pp, double r_eff, double overlap, const TangentialHistory& h) {
-  const double fn_el = hertz::elastic_force(hertz::stiffness_coefficient(pp.effective_youngs, r_eff), overlap);
+  const double fn_el = elastic_normal_force(pp, r_eff, overlap);
   const double fn_damp = dot(h.damping_force, c.normal);
   c.normal_force = std::max(0.0, fn_el + fn_damp) * c.normal;  // the law clamps at 0; round-off
   c.tangential_force = h.spring_force + (h.damping_force - fn_damp * c.normal);

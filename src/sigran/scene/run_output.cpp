@@ -174,9 +174,11 @@ void RunOutput::finish(const Scenario& sc, const RunStats& stats) {
                  json_string(sc.file));
   fmt::format_to(out, "  \"particles\": {},\n  \"walls\": {},\n  \"steps\": {},\n  \"simulated_time_s\": {},\n",
                  p.size(), sim.walls.size(), stats.steps, json_number(sim.time()));
-  fmt::format_to(out, "  \"time_step_s\": {},\n  \"rayleigh_time_step_s\": {},\n  \"time_step_fraction_of_rayleigh\": {},\n",
-                 json_number(sim.time_step), json_number(sim.rayleigh_limit()),
-                 json_number(sim.rayleigh_limit() > 0.0 ? sim.time_step / sim.rayleigh_limit() : 0.0));
+  fmt::format_to(
+      out,
+      "  \"time_step_s\": {},\n  \"critical_time_step_s\": {},\n  \"time_step_fraction_of_critical\": {},\n",
+      json_number(sim.time_step), json_number(sim.critical_time_step()),
+      json_number(sim.critical_time_step() > 0.0 ? sim.time_step / sim.critical_time_step() : 0.0));
   fmt::format_to(out, "  \"threads\": {},\n  \"wall_clock_s\": {},\n  \"particle_steps_per_s\": {},\n",
                  stats.threads, json_number(stats.wall_seconds), json_number(stats.particle_steps_per_second));
   fmt::format_to(out, "  \"neighbor_list_builds\": {},\n  \"contacts\": {},\n  \"lost_particles\": {},\n",

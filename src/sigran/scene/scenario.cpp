@@ -15,6 +15,8 @@
 #include <sstream>
 #include <utility>
 
+#include "sigran/contact/contact_model.hpp"
+#include "sigran/contact/linear_spring_dashpot.hpp"
 #include "sigran/core/generate.hpp"
 
 #ifdef _OPENMP
@@ -34,8 +36,10 @@ constexpr std::string_view kSimulationKeys[] = {"duration", "time_step", "time_s
                                                 "damping_integration"};
 constexpr std::string_view kDomainKeys[] = {"min", "max", "periodic"};
 constexpr std::string_view kMaterialKeys[] = {"name", "youngs_modulus", "poisson_ratio", "shear_modulus", "density"};
-constexpr std::string_view kInteractionKeys[] = {"materials",     "sliding_friction", "rolling_friction",
-                                                 "damping_ratio", "restitution",      "restitution_model"};
+constexpr std::string_view kInteractionKeys[] = {
+    "materials",           "model",       "sliding_friction",  "rolling_friction",
+    "damping_ratio",       "restitution", "restitution_model", "normal_stiffness",
+    "tangential_stiffness"};
 constexpr std::string_view kParticleKeys[] = {"name", "material", "position", "velocity", "angular_velocity", "radius"};
 constexpr std::string_view kGenerateKeys[] = {"material",   "region_min", "region_max", "count",   "solid_fraction",
                                               "radius_min", "radius_max", "seed",       "velocity"};
@@ -304,6 +308,24 @@ void read_interactions(const TableReader& top, Simulation& sim) {
     listed[ab[0] * n + ab[1]] = listed[ab[1] * n + ab[0]] = 1;
 
     PairInput in;
+    const auto model_name = t.get<std::string>("model", "hertz_mindlin");
+    const ContactModelEntry* model = find_contact_model(model_name);
+    if (!model) t.fail("model", "must be " + contact_model_names() + ", got \"" + model_name + "\"");
+    in.model = model->id;
+    const bool linear = in.model == ContactModel::LinearSpringDashpot;
+    if (linear) {
+      in.normal_stiffness = t.get<double>("normal_stiffness");
+      t.require("normal_stiffness", std::isfinite(in.normal_stiffness) && in.normal_stiffness > 0.0,
+                "must be positive (N/m)");
+      in.tangential_stiffness = t.get<double>("tangential_stiffness", 2.0 / 7.0 * in.normal_stiffness);
+      t.require("tangential_stiffness",
+                std::isfinite(in.tangential_stiffness) && in.tangential_stiffness > 0.0,
+                "must be positive (N/m; absent: 2/7 of normal_stiffness)");
+      refuse_keys(t, {"restitution_model"}, "the linear model maps restitution exactly (its own dashpot)");
+    } else {
+      refuse_keys(t, {"normal_stiffness", "tangential_stiffness"},
+                  "only used with model = \"linear\" (Hertz-Mindlin's stiffness comes from the materials)");
+    }
     in.sliding_friction = t.get<double>("sliding_friction");
     t.require("sliding_friction", in.sliding_friction >= 0.0, "must not be negative");
     in.rolling_friction = t.get<double>("rolling_friction", 0.0);
@@ -315,13 +337,21 @@ void read_interactions(const TableReader& top, Simulation& sim) {
       in.damping = DampingModel::DampingRatio;
       in.damping_ratio = t.get<double>("damping_ratio");
       t.require("damping_ratio", in.damping_ratio >= 0.0, "must not be negative");
+      if (linear) t.require("damping_ratio", in.damping_ratio < 1.0, "must be below 1 with the linear model");
     } else {
       in.restitution = t.get<double>("restitution");
       t.require("restitution", in.restitution > 0.0 && in.restitution <= 1.0, "must lie in (0, 1]");
-      const auto model = t.get<std::string>("restitution_model", "hertz");
-      if (model == "hertz") in.damping = DampingModel::RestitutionHertz;
-      else if (model == "liggghts") in.damping = DampingModel::RestitutionLiggghts;
-      else t.fail("restitution_model", "must be \"hertz\" or \"liggghts\", got \"" + model + "\"");
+      if (linear)
+        t.require("restitution", in.restitution > linear::kSmallestRestitution,
+                  "must exceed exp(-2) = 0.135 with the linear model (below, its no-tension dashpot is "
+                  "overdamped: give damping_ratio)");
+      const auto mapping = t.get<std::string>("restitution_model", "hertz");
+      if (mapping == "hertz")
+        in.damping = DampingModel::RestitutionHertz;
+      else if (mapping == "liggghts")
+        in.damping = DampingModel::RestitutionLiggghts;
+      else
+        t.fail("restitution_model", "must be \"hertz\" or \"liggghts\", got \"" + mapping + "\"");
     }
     sim.pairs.set(ab[0], ab[1], in);
   }
@@ -351,7 +381,7 @@ void read_simulation(const TableReader& top, Scenario& sc) {
   t.require("time_step", sim.time_step >= 0.0, "must not be negative (s; 0 = automatic)");
   sim.time_step_fraction = t.get<double>("time_step_fraction", 0.2);
   t.require("time_step_fraction", sim.time_step_fraction > 0.0 && sim.time_step_fraction <= 1.0,
-            "must lie in (0, 1] (fraction of the Rayleigh time step)");
+            "must lie in (0, 1] (fraction of the critical time step)");
   if (t.has("time_step") && t.has("time_step_fraction") && sim.time_step > 0.0)
     t.fail("time_step_fraction", "give either time_step or time_step_fraction, not both");
   const auto scheme = t.get<std::string>("damping_integration", "explicit");
@@ -367,21 +397,15 @@ void read_simulation(const TableReader& top, Scenario& sc) {
   sc.threads = static_cast<int>(threads);
 
   // The engine checks this too, but here the message can point at the key.
-  double dt_r = 0.0, r_min = 0.0;
-  for (std::size_t i = 0; i < sim.particles.size(); ++i) {
-    const double d = rayleigh_time_step(sim.particles.radius[i], sim.pairs.material(sim.particles.material[i]));
-    if (dt_r == 0.0 || d < dt_r) {
-      dt_r = d;
-      r_min = sim.particles.radius[i];
-    }
-  }
+  const double dt_c = critical_time_step(sim.particles, sim.walls, sim.pairs);
   if (sim.particles.size() == 0 && sim.time_step == 0.0)
     t.fail("time_step", "there are no particles to derive the time step from: set it");
-  if (sim.time_step > 0.0 && dt_r > 0.0)
-    t.require("time_step", sim.time_step <= dt_r,
-              num(sim.time_step) + " s exceeds the Rayleigh limit " + num(dt_r) + " s of the smallest particle (radius " +
-                  num(r_min) + " m); use at most that, or omit time_step for " + num(sim.time_step_fraction) +
-                  " of it");
+  if (sim.time_step > 0.0 && dt_c > 0.0)
+    t.require("time_step", sim.time_step <= dt_c,
+              num(sim.time_step) + " s exceeds the critical time step " + num(dt_c) +
+                  " s of the contact models (the Rayleigh step for hertz_mindlin, sqrt(m / k_n) for linear); "
+                  "use at most that, or omit time_step for " +
+                  num(sim.time_step_fraction) + " of it");
 }
 
 void read_output(const TableReader& top, Scenario& sc) {

@@ -9,7 +9,7 @@
 #include <cmath>
 #include <utility>
 
-#include "sigran/contact/hertz_normal.hpp"
+#include "sigran/contact/contact_model.hpp"
 
 namespace sigran {
 
@@ -89,16 +89,16 @@ void add_unique(std::vector<std::int32_t>& ids, std::int32_t i) {
   if (ids.size() < kNamed && i >= 0 && std::find(ids.begin(), ids.end(), i) == ids.end()) ids.push_back(i);
 }
 
-// The Rayleigh step of the particles as they are now: recomputed from the materials, so that it is right
+// The critical step of the particles as they are now: recomputed from the materials, so that it is right
 // even when the stiffness was changed behind the simulation's back (through sim.pairs).
-double rayleigh_now(const Simulation& sim) {
-  double dt_r = 0.0;
-  for (std::size_t i = 0; i < sim.particles.size(); ++i) {
-    const double d =
-        rayleigh_time_step(sim.particles.radius[i], sim.pairs.material(sim.particles.material[i]));
-    if (dt_r == 0.0 || d < dt_r) dt_r = d;
-  }
-  return dt_r;
+double rayleigh_now(const Simulation& sim) { return critical_time_step(sim.particles, sim.walls, sim.pairs); }
+
+// What that step is called: the Rayleigh step, unless a linear pair is in play.
+const char* step_name(const Simulation& sim) {
+  for (int a = 0; a < sim.pairs.count(); ++a)
+    for (int b = 0; b < sim.pairs.count(); ++b)
+      if (sim.pairs(a, b).contact_model() != ContactModel::HertzMindlin) return "critical step";
+  return "Rayleigh step";
 }
 
 double time_step_ratio(const Simulation& sim) {
@@ -107,16 +107,16 @@ double time_step_ratio(const Simulation& sim) {
 }
 
 std::string time_step_text(const Simulation& sim) {
-  return fmt::format("the time step ({:.2g} s = {:.2f} of the Rayleigh step)", sim.time_step,
-                     time_step_ratio(sim));
+  return fmt::format("the time step ({:.2g} s = {:.2f} of the {})", sim.time_step, time_step_ratio(sim),
+                     step_name(sim));
 }
 
 // Beyond the Rayleigh step the stiffness must have been raised behind the step (the Simulation refuses a
 // fixed step above it); below it, the step is too coarse for the stiffness at the speeds of the run.
 std::string time_step_advice(const Simulation& sim, const std::string& detail = "") {
   if (time_step_ratio(sim) > 1.0)
-    return time_step_text(sim) +
-           " exceeds the Rayleigh step: the stiffness was raised without the time step following it; "
+    return time_step_text(sim) + " exceeds the " + step_name(sim) +
+           ": the stiffness was raised without the time step following it; "
            "lower the time step";
   return time_step_text(sim) + " or the stiffness is too large for the speeds" + detail +
          "; lower simulation.time_step_fraction";
@@ -258,9 +258,7 @@ GuardTrip overlap_trip(const Simulation& sim, const Scan& s, const GuardLimits& 
   const double closing = std::max(0.0, -dot(v_rel, normal)) * sim.time_step / r_min;
   // The impact speed whose kinetic energy this overlap stores (2/5 K dn^(5/2) = m* v^2 / 2): within reach
   // of the run's speeds, the overlap is the impact's, not a static load's.
-  const double impact_speed = std::sqrt(
-      2.0 * hertz::elastic_energy(hertz::stiffness_coefficient(pp->effective_youngs, r_eff), overlap) /
-      m_eff);
+  const double impact_speed = std::sqrt(2.0 * elastic_normal_energy(*pp, r_eff, overlap) / m_eff);
   std::string cause;
   if (sim.step_count() == 0) {
     cause = wall ? "the particle was placed overlapping the wall; place it clear (check the positions "
@@ -277,7 +275,8 @@ GuardTrip overlap_trip(const Simulation& sim, const Scan& s, const GuardLimits& 
   } else if (closing_max >= 0.5 * impact_speed) {
     cause = fmt::format(
         "the impacts are too fast for the stiffness: this overlap stores the energy of a {:.3g} m/s impact "
-        "and the particles close at up to {:.3g} m/s (Hertz holds to overlaps of a few per cent); lower the "
+        "and the particles close at up to {:.3g} m/s (the contact law holds to overlaps of a few per cent); "
+        "lower the "
         "speeds, or raise youngs_modulus if it was softened",
         impact_speed, closing_max);
   } else if (wall && wall->motion == WallMotion::Velocity && norm(wall->velocity) > 0.0) {
@@ -286,7 +285,7 @@ GuardTrip overlap_trip(const Simulation& sim, const Scan& s, const GuardLimits& 
         wall->name, norm(wall->velocity));
   } else {
     cause =
-        "the load is too high for the stiffness (Hertz holds to overlaps of a few per cent): a "
+        "the load is too high for the stiffness (the contact law holds to overlaps of a few per cent): a "
         "softened Young's modulus under a high stress, or a wall or servo pressing too hard; raise "
         "youngs_modulus or lower the load";
   }

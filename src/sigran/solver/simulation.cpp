@@ -67,19 +67,14 @@ std::pair<std::int64_t, std::int64_t> thread_range(std::int64_t n) {
   const std::int64_t lo = q * t + extra;
   return {lo, lo + q};
 }
-// Stored elastic energy of one contact: normal 2/5 K_n dn^(5/2), tangential |F_ct|^2 / (2 k_t).
+// Stored elastic energy of one contact: normal by the pair's model (Hertz 2/5 K_n dn^(5/2), linear
+// k_n dn^2 / 2), tangential |F_ct|^2 / (2 k_t).
 void add_contact_energy(EnergyState& e, const PairParams& pp, double r_eff, double overlap,
                         const TangentialHistory& h) {
-  e.elastic_normal +=
-      hertz::elastic_energy(hertz::stiffness_coefficient(pp.effective_youngs, r_eff), overlap);
+  e.elastic_normal += elastic_normal_energy(pp, r_eff, overlap);
   if (h.stiffness > 0.0) e.elastic_tangential += norm2(h.spring_force) / (2.0 * h.stiffness);
 }
 }  // namespace
-
-double rayleigh_time_step(double radius, const Material& m) {
-  return std::numbers::pi * radius * std::sqrt(m.density / m.shear_modulus) /
-         (0.1631 * m.poisson_ratio + 0.8766);
-}
 
 void Simulation::initialise() {
   complete_step();
@@ -150,19 +145,37 @@ void Simulation::initialise() {
   initialised_ = true;
 }
 
-void Simulation::update_time_step() {
-  rayleigh_dt_ = 0.0;
+double critical_time_step(const Particles& particles, const std::vector<Wall>& walls,
+                          const PairTable& pairs) {
+  // The pairs that can form: among the particles' materials and with the walls'.
+  std::vector<char> present(static_cast<std::size_t>(pairs.count()), 0);
+  for (std::int32_t m : particles.material)
+    if (m >= 0 && m < pairs.count()) present[m] = 1;
+  for (const Wall& w : walls)
+    if (w.material >= 0 && w.material < pairs.count()) present[w.material] = 1;
+  double dt = 0.0;
   for (std::size_t i = 0; i < particles.size(); ++i) {
-    const double dt_r = rayleigh_time_step(particles.radius[i], pairs.material(particles.material[i]));
-    if (rayleigh_dt_ == 0.0 || dt_r < rayleigh_dt_) rayleigh_dt_ = dt_r;
+    const int a = particles.material[i];
+    for (int b = 0; b < pairs.count(); ++b) {
+      if (!present[b]) continue;
+      const double d =
+          critical_time_step(pairs(a, b), pairs.material(a), particles.radius[i], particles.mass[i]);
+      if (dt == 0.0 || d < dt) dt = d;
+    }
   }
+  return dt;
+}
+
+void Simulation::update_time_step() {
+  rayleigh_dt_ = sigran::critical_time_step(particles, walls, pairs);
   if (automatic_time_step_) {
     if (rayleigh_dt_ == 0.0)
       throw std::invalid_argument("no particles: the time step cannot be derived; set it");
     time_step = time_step_fraction * rayleigh_dt_;
   } else if (rayleigh_dt_ > 0.0 && time_step > rayleigh_dt_) {
-    throw std::invalid_argument("time step " + std::to_string(time_step) + " s exceeds the Rayleigh limit " +
-                                std::to_string(rayleigh_dt_) + " s of the smallest particle");
+    throw std::invalid_argument("time step " + std::to_string(time_step) +
+                                " s exceeds the critical time step " + std::to_string(rayleigh_dt_) +
+                                " s of the contact model (Rayleigh step for Hertz-Mindlin)");
   }
 }
 
@@ -505,13 +518,16 @@ void Simulation::evaluate_batch(Batch& b, const PairConstants& one_material) con
   const double dt = time_step;
   const int count = b.count;
   // The one material's constants as scalars: a struct copied inside the loop stops the vectoriser.
-  const double kn = one_material.normal_stiffness_per_sqrt_r, kt = one_material.tangential_stiffness_per_sqrt_r;
+  const double kn = one_material.normal_stiffness_coefficient,
+               kt = one_material.tangential_stiffness_coefficient;
   const double cn = one_material.normal_damping_per_sqrt_mk, ct = one_material.tangential_damping_per_sqrt_mk;
   const double mu_s = one_material.params.sliding_friction, mu_r = one_material.params.rolling_friction;
+  const double hz = one_material.hertzian;
   for (int c = 0; c < count; ++c) {
     PairConstants pc;
-    pc.normal_stiffness_per_sqrt_r = OneMaterial ? kn : b.kn[c];
-    pc.tangential_stiffness_per_sqrt_r = OneMaterial ? kt : b.kt[c];
+    pc.normal_stiffness_coefficient = OneMaterial ? kn : b.kn[c];
+    pc.tangential_stiffness_coefficient = OneMaterial ? kt : b.kt[c];
+    pc.hertzian = OneMaterial ? hz : b.hz[c];
     pc.normal_damping_per_sqrt_mk = OneMaterial ? cn : b.cn[c];
     pc.tangential_damping_per_sqrt_mk = OneMaterial ? ct : b.ct[c];
     pc.params.sliding_friction = OneMaterial ? mu_s : b.mu_s[c];
@@ -956,7 +972,9 @@ constexpr std::uint64_t kSimulationTagV2 = 0x53494752414e5332ull;  // before the
 constexpr std::uint64_t kSimulationTagV3 = 0x53494752414e5333ull;
 // Layout 4 (0204bc1): before the adaptive skin; read with the lists' skin equal to `skin`.
 constexpr std::uint64_t kSimulationTagV4 = 0x53494752414e5334ull;
-constexpr std::uint64_t kSimulationTag = 0x53494752414e5335ull;
+// Layout 5 (fe0aeee and before): pair parameters of the Hertz-Mindlin model only.
+constexpr std::uint64_t kSimulationTagV5 = 0x53494752414e5335ull;
+constexpr std::uint64_t kSimulationTag = 0x53494752414e5336ull;
 
 void put_wall(BinaryWriter& out, const Wall& w) {
   out.put(w.name);
@@ -1034,16 +1052,17 @@ void Simulation::save(BinaryWriter& out) const {
 void Simulation::load(BinaryReader& in) {
   kick_pending_ = merge_pending_ = false;  // what was held before is replaced whole
   const auto tag = in.get<std::uint64_t>();
-  if (tag != kSimulationTag && tag != kSimulationTagV4 && tag != kSimulationTagV3 &&
-      tag != kSimulationTagV2 && tag != kSimulationTagV1)
+  if (tag != kSimulationTag && tag != kSimulationTagV5 && tag != kSimulationTagV4 &&
+      tag != kSimulationTagV3 && tag != kSimulationTagV2 && tag != kSimulationTagV1)
     in.fail("not a SiGran simulation state (or another version)");
   const bool v1 = tag == kSimulationTagV1;
   const int layout = v1                        ? 1
                      : tag == kSimulationTagV2 ? 2
                      : tag == kSimulationTagV3 ? 3
                      : tag == kSimulationTagV4 ? 4
-                                               : 5;
-  pairs.load(in);
+                     : tag == kSimulationTagV5 ? 5
+                                               : 6;
+  pairs.load(in, layout);
   Particles& p = particles;
   in.get(p.position);
   in.get(p.velocity);

@@ -14,6 +14,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "sigran/contact/hertz_normal.hpp"
 #include "sigran/contact/pair_table.hpp"
 #include "sigran/core/domain.hpp"
 #include "sigran/core/particles.hpp"
@@ -24,8 +25,9 @@
 
 namespace sigran {
 
-// Rayleigh time step of a sphere: pi R sqrt(rho / G) / (0.1631 nu + 0.8766).
-double rayleigh_time_step(double radius, const Material& m);
+// s: the smallest critical step over the particles and the pairs they can form with each other's and
+// the walls' materials (the contact models' own bounds).
+double critical_time_step(const Particles& particles, const std::vector<Wall>& walls, const PairTable& pairs);
 
 class Simulation {
  public:
@@ -35,7 +37,7 @@ class Simulation {
   PairTable pairs;
   Domain domain;
   Vec3 gravity;           // m/s^2
-  double time_step = 0;   // s; 0 = time_step_fraction * Rayleigh step
+  double time_step = 0;   // s; 0 = time_step_fraction * the critical step (critical_time_step())
   double time_step_fraction = 0.2;
   double skin = 0;  // m, the largest Verlet skin; 0 = 0.4 x smallest diameter (set in initialise())
   // Adaptive skin: each rebuild sizes the skin in use (list_skin()) so that the particles, moving as fast
@@ -107,7 +109,9 @@ class Simulation {
 
   double time() const { return time_; }
   std::uint64_t step_count() const { return step_count_; }
-  double rayleigh_limit() const { return rayleigh_dt_; }  // smallest Rayleigh step of the particles
+  // s: the smallest critical step of the particles' pairs (contact_model.hpp: the Rayleigh step for
+  // Hertz-Mindlin, sqrt(m / k_n) for the linear model); the automatic step is time_step_fraction of it.
+  double critical_time_step() const { return rayleigh_dt_; }
   // The largest damping rate x_i = dt sum_j (c_n + 3.5 c_t) / m_i at the last force evaluation that a
   // kick has passed over (explicit damping is unstable from about 1; see DampingIntegration).
   double damping_rate_max() const { return damping_rate_max_; }
@@ -193,7 +197,7 @@ class Simulation {
     alignas(64) double xd[kCapacity], e_load[kCapacity];
     // Pair constants, filled only when the particles are of more than one material.
     alignas(64) double kn[kCapacity], kt[kCapacity], cn[kCapacity], ct[kCapacity], mu_s[kCapacity],
-        mu_r[kCapacity];
+        mu_r[kCapacity], hz[kCapacity];
     // Outputs: force on i (N); torques (N m): pairs, on i in t and minus that on j in n; walls, n x F_t
     // (N) in n and the rolling torque on i in t; dissipation this step (J).
     alignas(64) double fx[kCapacity], fy[kCapacity], fz[kCapacity];
@@ -202,8 +206,9 @@ class Simulation {
     alignas(64) double e_sliding[kCapacity], e_rolling[kCapacity], e_damping[kCapacity];
 
     void set_constants(int c, const PairConstants& pc) {
-      kn[c] = pc.normal_stiffness_per_sqrt_r;
-      kt[c] = pc.tangential_stiffness_per_sqrt_r;
+      kn[c] = pc.normal_stiffness_coefficient;
+      kt[c] = pc.tangential_stiffness_coefficient;
+      hz[c] = pc.hertzian;
       cn[c] = pc.normal_damping_per_sqrt_mk;
       ct[c] = pc.tangential_damping_per_sqrt_mk;
       mu_s[c] = pc.params.sliding_friction;
@@ -329,7 +334,7 @@ class Simulation {
   double damping_rate_max_ = 0.0;
   double implicit_damping_factor() const { return damping_integration == DampingIntegration::Implicit ? 2.0 : 0.0; }
   double time_ = 0.0;
-  double rayleigh_dt_ = 0.0;
+  double rayleigh_dt_ = 0.0;  // s, critical_time_step() (the name of the checkpoint's field)
   std::uint64_t step_count_ = 0;
   std::uint64_t list_builds_ = 0;
   double list_skin_ = 0.0;           // m, what the lists were built with (adaptive_skin; 0: not yet)
