@@ -37,7 +37,8 @@ bool same_frames(const std::vector<MicroFrame>& a, const std::vector<MicroFrame>
   return true;
 }
 
-// Stops at the n-th poll of the checkpointer (polls: one per consolidation window, one per shearing step).
+// Stops at the n-th poll of the checkpointer (polls: one per consolidation window; while shearing, one at
+// each record, frame and guard check, at least every 100 steps).
 TestCheckpoint stop_at(const fs::path& file, int n, int& polls) {
   TestCheckpoint c;
   c.file = file;
@@ -82,8 +83,20 @@ TEST(ShearResume, StoppedAndResumedEqualsUninterrupted) {
   const fs::path dir = fs::temp_directory_path() / "sigran_shear_resume";
   fs::create_directories(dir);
 
-  // Polls 1-2 fall in the consolidation (a window each); a few hundred polls later we are shearing.
-  for (const int stop : {2, 400}) {
+  // Polls 1-2 fall in the consolidation (a window each); the middle poll of the shearing, counted in a
+  // run that is not stopped, falls in the shearing.
+  int all_polls = 0;
+  {
+    TestCheckpoint counting;
+    counting.file = dir / "never.ckpt";
+    counting.interval_seconds = 1e9;
+    counting.stop_requested = [&all_polls] { return ++all_polls < 0; };
+    (void)run_direct_shear(prepared, spec, 100e3, {}, &counting);
+  }
+  const int windows = static_cast<int>(reference.consolidation_windows.size());
+  ASSERT_GT(all_polls - windows, 20);
+  const int shearing_stop = windows + (all_polls - windows) / 2;
+  for (const int stop : {2, shearing_stop}) {
     const fs::path file = dir / ("test_" + std::to_string(stop) + ".ckpt");
     int polls = 0;
     const TestCheckpoint c = stop_at(file, stop, polls);
@@ -99,7 +112,7 @@ TEST(ShearResume, StoppedAndResumedEqualsUninterrupted) {
 
   // A checkpoint cut short (as by SIGKILL while it was written) is refused by name; the rename protocol
   // means that the previous checkpoint under the real name is whole.
-  const fs::path good = dir / "test_400.ckpt";
+  const fs::path good = dir / ("test_" + std::to_string(shearing_stop) + ".ckpt");
   const std::string payload = read_checkpoint(good);
   std::ofstream(dir / "cut.ckpt", std::ios::binary)
       << std::string(payload.data(), payload.size() / 3);  // no header: not a checkpoint at all

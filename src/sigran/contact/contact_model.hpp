@@ -8,6 +8,8 @@
 #include <string>
 #include <string_view>
 
+#include "sigran/contact/hertz_normal.hpp"
+#include "sigran/contact/linear_spring_dashpot.hpp"
 #include "sigran/contact/pair_table.hpp"
 
 namespace sigran {
@@ -32,11 +34,18 @@ std::string contact_model_names();  // "\"hertz_mindlin\" or \"linear\"", for er
 inline PairConstants pair_constants(const PairParams& p) {
   return contact_model(p.contact_model()).constants(p);
 }
+// The closed forms inline where they are summed over every contact (the energy books, the frames): the
+// compiler then contracts them with the sums into fused multiply-adds as it did before the registry, so
+// the books keep their bytes. The registry's rows give the same values one call away.
 inline double elastic_normal_force(const PairParams& p, double r_eff, double overlap) {
-  return contact_model(p.contact_model()).elastic_normal_force(p, r_eff, overlap);
+  return p.contact_model() == ContactModel::LinearSpringDashpot
+             ? linear::elastic_force(p.normal_stiffness, overlap)
+             : hertz::elastic_force(hertz::stiffness_coefficient(p.effective_youngs, r_eff), overlap);
 }
 inline double elastic_normal_energy(const PairParams& p, double r_eff, double overlap) {
-  return contact_model(p.contact_model()).elastic_energy(p, r_eff, overlap);
+  return p.contact_model() == ContactModel::LinearSpringDashpot
+             ? linear::elastic_energy(p.normal_stiffness, overlap)
+             : hertz::elastic_energy(hertz::stiffness_coefficient(p.effective_youngs, r_eff), overlap);
 }
 inline double critical_time_step(const PairParams& p, const Material& own, double radius, double mass) {
   return contact_model(p.contact_model()).critical_time_step(p, own, radius, mass);

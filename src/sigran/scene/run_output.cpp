@@ -237,23 +237,33 @@ RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress) {
   const auto start = Progress::Clock::now();
   auto last_flush = start;
   if (progress) progress->start(start);
-  for (std::uint64_t s = 1; s <= total; ++s) {
-    // The closing half kick waits for the next step unless this one's state is read (Simulation::advance).
-    sim.advance();
-    if (s % guard.interval == 0 || s % series_every == 0 || s % trajectory_every == 0 || s == total)
-      sim.complete_step();
+  // Progress about every Progress::check_every steps; flushing about once a second lets a long run be
+  // watched without a syscall per row.
+  auto report_progress = [&](std::uint64_t s) {
+    if (s % Progress::check_every != 0) return;
+    const auto now = Progress::Clock::now();
+    if (progress) progress->update(s, now);
+    if (now - last_flush > std::chrono::seconds(1)) {
+      out.flush();
+      last_flush = now;
+    }
+  };
+  // The steps whose state is read: guards, series rows, trajectory rows, the last.
+  auto state_read = [&](std::uint64_t s) {
+    return s % guard.interval == 0 || s % series_every == 0 || s % trajectory_every == 0 || s == total;
+  };
+  for (std::uint64_t s = 0; s < total;) {
+    // The steps between run without their closing half kick (Simulation::run_while).
+    s += sim.run_while(total - s, [&](const Simulation::StepView& v) {
+      const std::uint64_t now_step = v.step - first;
+      if (state_read(now_step)) return false;
+      report_progress(now_step);
+      return true;
+    });
     if (s % guard.interval == 0 || s % series_every == 0 || s == total) check();
     if (s % series_every == 0 || s == total) out.write_series(sim);
     if (s % trajectory_every == 0 || s == total) out.write_trajectory(sim);
-    if (s % Progress::check_every == 0) {
-      const auto now = Progress::Clock::now();
-      if (progress) progress->update(s, now);
-      // Flushing about once a second lets a long run be watched without a syscall per row.
-      if (now - last_flush > std::chrono::seconds(1)) {
-        out.flush();
-        last_flush = now;
-      }
-    }
+    report_progress(s);
   }
   const auto end = Progress::Clock::now();
   RunStats stats;

@@ -500,13 +500,11 @@ void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
 class Checkpointer {
  public:
   explicit Checkpointer(const TestCheckpoint* c) : c_(c), last_(std::chrono::steady_clock::now()) {}
-  // A step left incomplete (Simulation::advance) is completed before its state is written.
-  void poll(Simulation& sim, const TestState& st, const GuardLimits& limits) {
+  void poll(const Simulation& sim, const TestState& st, const GuardLimits& limits) {
     if (c_ == nullptr) return;
     const bool stop = c_->stop_requested && c_->stop_requested();
     const auto now = std::chrono::steady_clock::now();
     if (!stop && std::chrono::duration<double>(now - last_).count() < c_->interval_seconds) return;
-    sim.complete_step();
     enforce_guards(sim, limits);  // a checkpoint only of a state the guards passed
     write_checkpoint(c_->file, save_test(sim, st));
     last_ = now;
@@ -527,7 +525,6 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   ShearReport& out = st.out;
   const double normal_stress = out.normal_stress;
   const std::size_t platen_index = st.platen_index;
-  auto platen_stress = [&] { return sim.walls[platen_index].force_from_particles.z / area; };
   Checkpointer ck(checkpoint);
   // Guards (solver/guards.hpp) every 100 steps: a blow-up stops the test with its cause, before a
   // checkpoint could record it, so the last checkpoint is a good one.
@@ -547,19 +544,18 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   while (st.stage == 0) {
     ck.poll(sim, st, guard_limits);
     double sum = 0.0, lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
-    // Between steps only the platen's force is read: the closing half kicks wait (Simulation::advance).
-    for (std::uint64_t k = 0; k < window; ++k) {
-      sim.advance();
-      const double stress = platen_stress();
-      sum += stress;
-      lowest = std::min(lowest, stress);
-      highest = std::max(highest, stress);
-      if (k % guard_limits.interval == 0) {
-        sim.complete_step();
-        enforce_guards(sim, guard_limits);
-      }
+    // Between steps only the platen's force is read (Simulation::run_while); the guards between runs.
+    for (std::uint64_t k = 0; k < window;) {
+      k += sim.run_while(std::min<std::uint64_t>(guard_limits.interval, window - k),
+                         [&](const Simulation::StepView& v) {
+                           const double stress = v.walls[platen_index].force_from_particles.z / area;
+                           sum += stress;
+                           lowest = std::min(lowest, stress);
+                           highest = std::max(highest, stress);
+                           return true;
+                         });
+      enforce_guards(sim, guard_limits);
     }
-    sim.complete_step();
     const double mean = sum / static_cast<double>(window);
     out.consolidation.stress = mean;
     out.consolidation.deviation = mean / normal_stress - 1.0;
@@ -627,18 +623,26 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   const double frame_step = frame_interval(s);
   const auto wall_start = std::chrono::steady_clock::now();
   const double wall_before = out.shear_wall_seconds;
-  while (true) {
-    const double d = sim.walls[0].center.x - st.x0;
-    const bool last_step = s.max_shear_steps > 0 && st.error_count >= s.max_shear_steps;
-    const bool finishing = d >= s.shear_displacement || last_step;
-    // A step whose state is read here (frame, record; a checkpoint completes its own) is completed; the
-    // others leave their closing half kick to the next step (Simulation::advance).
-    if (finishing || d >= st.next_record - 1e-15 || (s.micro && d >= st.next_frame - 1e-15)) sim.complete_step();
-    ck.poll(sim, st, guard_limits);
-    const double stress_error = std::fabs(platen_stress() / normal_stress - 1.0);
+  // Every state from the first on is booked once (the platen's stress error), here or between steps.
+  auto book_stress_error = [&](const std::vector<Wall>& walls, double d) {
+    const double stress_error =
+        std::fabs(walls[platen_index].force_from_particles.z / area / normal_stress - 1.0);
     st.error_sum += stress_error;
     ++st.error_count;
     if (d > 0.02 * s.shear_displacement) out.max_stress_error = std::max(out.max_stress_error, stress_error);
+  };
+  auto last_step = [&] { return s.max_shear_steps > 0 && st.error_count >= s.max_shear_steps; };
+  // A state this loop reads beyond the walls: a record, a frame, the end.
+  auto state_read = [&](double d) {
+    return d >= s.shear_displacement || last_step() || d >= st.next_record - 1e-15 ||
+           (s.micro && d >= st.next_frame - 1e-15);
+  };
+  // Here the state is complete and not yet booked (a checkpoint's state, too).
+  while (true) {
+    const double d = sim.walls[0].center.x - st.x0;
+    const bool finishing = d >= s.shear_displacement || last_step();
+    ck.poll(sim, st, guard_limits);
+    book_stress_error(sim.walls, d);
     const bool recording = d >= st.next_record - 1e-15 || finishing;
     if (recording) {
       out.damping_rate_max = std::max(out.damping_rate_max, sim.damping_rate_max());
@@ -712,15 +716,18 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
         break;
       }
     }
-    sim.advance();
-    if (sim.step_count() % guard_limits.interval == 0) {
-      sim.complete_step();
-      enforce_guards(sim, guard_limits);
-    }
+    // On to the next state that is read or guarded; the states between are booked as they pass.
+    const std::uint64_t interval = guard_limits.interval;
+    sim.run_while(interval - sim.step_count() % interval, [&](const Simulation::StepView& v) {
+      const double dv = v.walls[0].center.x - st.x0;
+      if (v.step % interval == 0 || state_read(dv)) return false;  // booked at the loop's top
+      book_stress_error(v.walls, dv);
+      return true;
+    });
+    if (sim.step_count() % interval == 0) enforce_guards(sim, guard_limits);
     // Wall-clock time so far, so that a checkpoint carries it across a resume.
     out.shear_wall_seconds = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   }
-  sim.complete_step();
   out.mean_stress_error = st.error_sum / static_cast<double>(st.error_count);
   out.shear_wall_seconds = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return std::move(out);

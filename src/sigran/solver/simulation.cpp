@@ -71,7 +71,12 @@ std::pair<std::int64_t, std::int64_t> thread_range(std::int64_t n) {
 // k_n dn^2 / 2), tangential |F_ct|^2 / (2 k_t).
 void add_contact_energy(EnergyState& e, const PairParams& pp, double r_eff, double overlap,
                         const TangentialHistory& h) {
-  e.elastic_normal += elastic_normal_energy(pp, r_eff, overlap);
+  // A branch, not a select: the sum then contracts with each model's product as before the registry.
+  if (pp.contact_model() == ContactModel::LinearSpringDashpot)
+    e.elastic_normal += linear::elastic_energy(pp.normal_stiffness, overlap);
+  else
+    e.elastic_normal +=
+        hertz::elastic_energy(hertz::stiffness_coefficient(pp.effective_youngs, r_eff), overlap);
   if (h.stiffness > 0.0) e.elastic_tangential += norm2(h.spring_force) / (2.0 * h.stiffness);
 }
 }  // namespace
@@ -251,8 +256,10 @@ void Simulation::merge_spill(std::int64_t lo, std::int64_t hi) {
 
 void Simulation::require_complete(const char* what) const {
   if (kick_pending_ || merge_pending_)
-    throw std::logic_error(std::string("Simulation::") + what +
-                           ": the last step's closing half kick is pending (advance()); call complete_step() first");
+    throw std::logic_error(
+        std::string("Simulation::") + what +
+        ": the last step's closing half kick is pending (read from within run_while's callback, which "
+        "may read only its StepView)");
 }
 
 void Simulation::kick_and_drift() {

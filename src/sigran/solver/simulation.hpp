@@ -3,7 +3,8 @@
 //   half kick + drift ▸ move walls ▸ rebuild neighbour lists if the skin is used up ▸
 //   forces (pairs, walls, gravity; dissipation booked; the rotation output advanced) ▸ half kick ▸
 //   wall books and controllers
-// (advance() leaves that last half kick to the next step's opening pass: the same bytes, one pass less).
+// (run_while() leaves that last half kick to the next step's opening pass where nothing reads the
+// particles in between: the same bytes, one pass less; no caller ever sees a particle half a kick behind).
 // Velocity Verlet (kick-drift-kick) for translation and rotation: second order, symplectic without
 // damping. Parallel loops use OpenMP with per-thread force buffers reduced in a fixed order, so two runs
 // with the same thread count are bit-identical.
@@ -91,20 +92,32 @@ class Simulation {
   // of a checkpoint on another thread count). The sums then run in another order: the last bits differ.
   void set_threads(int threads);
   void step();
-  // A step whose closing half kick (v += dt/2 F/m, the same for the spins) is left pending: the next
-  // step() or advance() applies it in its opening pass, which adds the same half kick twice, so the
-  // bytes are those of step() and one pass over the particles is saved (1.10x at 100 000 beads on 1
-  // thread; within the machine's drift at 20 000). With several threads the merge of what each force
-  // block left on the particles of the blocks above waits with it (the same sums, one barrier less).
-  // Until then the velocities and spins are half a kick behind and some forces and dissipated energies
-  // lack those shares: call complete_step() before reading them; energy_state(), energy_report() and
-  // save() refuse a pending kick (std::logic_error).
-  void advance();
-  void complete_step();  // applies a pending merge and closing half kick; nothing otherwise
-  bool kick_pending() const { return kick_pending_; }
-  void run(std::uint64_t steps) {  // steps steps, complete at the end
-    for (std::uint64_t s = 0; s < steps; ++s) advance();
+  // What a step has finished when the next may still owe its particles half a kick: the walls (their
+  // forces from the particles, positions, velocities, work), the time and the step count.
+  struct StepView {
+    const std::vector<Wall>& walls;
+    double time;         // s
+    std::uint64_t step;  // steps since the start
+  };
+  // Runs up to max_steps steps, calling between(const StepView&) after each, until it returns false;
+  // returns the steps run. Every state the caller can read before or after the call is complete; within
+  // it only the StepView is: between must not read the particles, whose closing half kick waits for
+  // the next step's opening pass (the same bytes as step(), one pass over the particles less: 1.10x at
+  // 100 000 beads on 1 thread). This is how protocols run between the points where they read the
+  // particles (records, frames, guards, checkpoints).
+  template <class Between>
+  std::uint64_t run_while(std::uint64_t max_steps, Between&& between) {
+    std::uint64_t done = 0;
+    while (done < max_steps) {
+      advance();
+      ++done;
+      if (!between(StepView{walls, time_, step_count_})) break;
+    }
     complete_step();
+    return done;
+  }
+  void run(std::uint64_t steps) {  // steps steps, complete at the end
+    run_while(steps, [](const StepView&) { return true; });
   }
 
   double time() const { return time_; }
@@ -163,6 +176,16 @@ class Simulation {
   std::vector<std::int32_t> sort_spatially(SpatialOrder order = SpatialOrder::Grid);
 
  private:
+  friend struct SimulationTestAccess;  // tests of the deferred kick (tests/validation/test_deferred_kick.cpp)
+  // A step whose closing half kick (v += dt/2 F/m, the same for the spins) is left pending: the next
+  // step() or advance() applies it in its opening pass, which adds the same half kick twice, so the
+  // bytes are those of step(). With several threads the merge of what each force block left on the
+  // particles of the blocks above waits with it (the same sums, one barrier less). Until then the
+  // velocities and spins are half a kick behind and some forces and dissipated energies lack those
+  // shares; energy_state(), energy_report() and save() refuse a pending kick (std::logic_error).
+  void advance();
+  void complete_step();  // applies a pending merge and closing half kick; nothing otherwise
+  bool kick_pending() const { return kick_pending_; }
   // One per force block (OpenMP thread), each on its own cache lines: a thread writes only its own
   // block's particles and its own buffer in the contact loops (no atomics), and the fixed-order merge of
   // the buffers keeps runs bit-identical.
