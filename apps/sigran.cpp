@@ -21,6 +21,7 @@
 
 #include "sigran/analysis/direct_shear_analysis.hpp"
 #include "sigran/io/progress.hpp"
+#include "sigran/lab/oedometer.hpp"
 #include "sigran/scene/run_output.hpp"
 #include "sigran/scene/scenario.hpp"
 #include "sigran/shear/calibration.hpp"
@@ -402,6 +403,23 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
   stop_on_signals();
   req.plot_script = find_plot_script(program);
   const int n_threads = threads_in_use();
+  if (cfg.kind == "oedometer") {
+    sigran::OedometerRequest oed;
+    oed.run = req;
+    oed.stresses = cfg.oedometer_stresses;
+    return run_command(
+        [&] {
+          std::string path;
+          for (double s : oed.stresses) path += (path.empty() ? "" : ", ") + fmt::format("{:g}", s / 1e3);
+          const sigran::DirectShearPlan pl = sigran::plan(req.spec);
+          fmt::print(stderr, "sigran: {}: oedometer, load path {} kPa; {} particles, dt = {:.3g} s -> {}\n", cfg.name,
+                     path, pl.count, pl.time_step, req.directory.string());
+          if (dry_run) return 0;
+          (void)sigran::run_oedometer(oed, std::cout);
+          return 0;
+        },
+        "sigran resume " + req.directory.string(), true);
+  }
   return run_command(
       [&] {
         const sigran::SeriesEstimate est = sigran::estimate_series(

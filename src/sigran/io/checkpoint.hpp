@@ -4,9 +4,15 @@
 #pragma once
 
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 
 namespace sigran {
+
+// A run stopped on request after writing its checkpoint (a signal, or a test's stop request).
+struct Interrupted : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 void write_checkpoint(const std::filesystem::path& path, const std::string& payload);
 

@@ -73,17 +73,6 @@ void add_split_box(Simulation& sim, const DirectShearSpec& s, double wall_height
 bool is_lower(const Wall& w) { return w.name == "floor" || w.name.rfind("lower_", 0) == 0; }
 bool is_upper(const Wall& w) { return w.name.rfind("upper_", 0) == 0 || w.name == "platen"; }
 
-void set_contacts(Simulation& sim, const DirectShearSpec& s, double grain_friction) {
-  PairInput grains;
-  grains.sliding_friction = grain_friction;
-  grains.rolling_friction = s.rolling_friction;
-  grains.damping_ratio = s.damping_ratio;
-  PairInput walls = grains;
-  walls.sliding_friction = s.wall_friction;
-  sim.set_pair(kGrain, kGrain, grains);
-  sim.set_pair(kGrain, kWall, walls);
-}
-
 double deposition_friction(const DirectShearSpec& s) {
   return s.deposition_friction >= 0.0 ? s.deposition_friction : s.sliding_friction;
 }
@@ -106,11 +95,6 @@ bool grain_above_bed(const Particles& p, double d_max) {
   return *std::max_element(tops.begin(), tops.end()) > surface + 2.0 * d_max;
 }
 
-double solids_volume(const Particles& p) {
-  double v = 0.0;
-  for (double r : p.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
-  return v;
-}
 
 constexpr std::uint64_t kPrepareTag = 0x53494752414e5350ull;  // "SIGRANSP": a preparation checkpoint
 
@@ -138,6 +122,63 @@ DirectShearPlan plan(const DirectShearSpec& s) {
   if (g.shear_modulus <= 0.0) g.shear_modulus = g.youngs_modulus / (2.0 * (1.0 + g.poisson_ratio));
   p.time_step = s.time_step_fraction * rayleigh_time_step(0.5 * p.d_min, g);
   return p;
+}
+
+double solids_volume(const Particles& p) {
+  double v = 0.0;
+  for (double r : p.radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  return v;
+}
+
+void set_contacts(Simulation& sim, const DirectShearSpec& s, double grain_friction) {
+  PairInput grains;
+  grains.sliding_friction = grain_friction;
+  grains.rolling_friction = s.rolling_friction;
+  grains.damping_ratio = s.damping_ratio;
+  PairInput walls = grains;
+  walls.sliding_friction = s.wall_friction;
+  sim.set_pair(kGrain, kGrain, grains);
+  sim.set_pair(kGrain, kWall, walls);
+}
+
+std::shared_ptr<WallController> platen_servo(const Simulation& sim, const DirectShearSpec& s, double normal_stress,
+                                             double sample_height, double velocity) {
+  const DirectShearPlan pl = plan(s);
+  const double area = pl.area;
+  const double target_force = normal_stress * area;
+  const double platen_cap = s.platen_max_speed > 0.0                ? s.platen_max_speed
+                            : s.servo == ServoKind::Stiffness ? 5.0 * velocity
+                                                              : velocity;
+  // Bed stiffness estimate for Hertzian packings, K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at 200 kPa:
+  // about 200 MPa x A / H).
+  const double bulk = 0.2 * std::cbrt(s.grain.youngs_modulus * s.grain.youngs_modulus * normal_stress);
+  const double stiffness = bulk * area / sample_height;
+  if (s.servo == ServoKind::Stiffness) {
+    double mass = 0.0;
+    for (double m : sim.particles.mass) mass += m;
+    return std::make_shared<StiffnessServo>(target_force, platen_cap, mass, stiffness, s.servo_response_periods,
+                                            s.servo_touch_fraction, s.servo_integral_from);
+  }
+  if (s.servo == ServoKind::Paper)
+    return std::make_shared<PaperServo>(normal_stress, area, pl.d_min, platen_cap, s.servo_update_steps);
+  // The gain gives a response time of servo_response_steps steps; the speed cap defaults to the shear
+  // velocity (dilation is slower than that).
+  const double response = s.servo_response_steps * pl.time_step;  // s
+  const double gain = 1.0 / (stiffness * response);
+  return std::make_shared<ForceServo>(target_force, gain, platen_cap, s.servo_filter_steps, 4.0 * response);
+}
+
+std::size_t add_platen(Simulation& sim, const DirectShearSpec& s, double normal_stress, double velocity) {
+  const DirectShearPlan pl = plan(s);
+  const double t = wall_thickness(s);
+  // The platen: a face over the whole box, carried horizontally by the upper half (never moves in x).
+  const double top = bed_top(sim.particles);
+  Wall platen = face("platen", {0.5 * s.length, 0.5 * s.width, top + 0.25 * pl.d_min}, {0, 1, 0}, {1, 0, 0},
+                     0.5 * s.width + (s.periodic_width ? t : 0.0), 0.5 * s.length, t);
+  platen.motion = WallMotion::Controlled;
+  platen.controller = platen_servo(sim, s, normal_stress, std::max(top, s.lower_height), velocity);
+  sim.walls.push_back(platen);
+  return sim.walls.size() - 1;
 }
 
 ConstantVolumeCheck constant_volume_check(const std::vector<ShearRow>& rows, const DirectShearSpec& s) {
@@ -539,8 +580,8 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   // Consolidation: the mean stress over a window of 2000 steps within the tolerance, twice in a row
   // (the second window after the friction is restored to its shearing value). Checkpoints fall between
   // windows.
-  const std::uint64_t window = 2000;
-  const double max_time = 0.5;  // s of simulated time
+  const std::uint64_t window = kConsolidationWindowSteps;
+  const double max_time = kConsolidationMaxTime;
   while (st.stage == 0) {
     ck.poll(sim, st, guard_limits);
     double sum = 0.0, lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
@@ -738,55 +779,21 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
 ShearReport run_direct_shear(Simulation sim, const DirectShearSpec& s, double normal_stress,
                              const StageProgress& progress, const TestCheckpoint* checkpoint) {
   if (!(normal_stress > 0.0)) throw std::invalid_argument("normal stress must be positive");
-  const DirectShearPlan pl = plan(s);
-  const double t = wall_thickness(s);
   ShearReport out;
   out.normal_stress = normal_stress;
   out.velocity = shear_velocity(s, normal_stress);
   out.inertial_number = inertial_number(s, normal_stress, out.velocity);
-  const double area = pl.area;
-  const double target_force = normal_stress * area;
   // A sample prepared by this build is sorted already (after every layer); one from an older checkpoint
   // is not. No particle index is held yet: frames and records start with the test.
   sim.sort_spatially();
 
-  // The platen: a face over the whole box, carried horizontally by the upper half (never moves in x).
-  const double top = bed_top(sim.particles);
-  Wall platen = face("platen", {0.5 * s.length, 0.5 * s.width, top + 0.25 * pl.d_min}, {0, 1, 0}, {1, 0, 0},
-                     0.5 * s.width + (s.periodic_width ? t : 0.0), 0.5 * s.length, t);
-  platen.motion = WallMotion::Controlled;
-  const double sample_height = std::max(top, s.lower_height);
-  const double platen_cap = s.platen_max_speed > 0.0                ? s.platen_max_speed
-                            : s.servo == ServoKind::Stiffness ? 5.0 * out.velocity
-                                                              : out.velocity;
-  // Bed stiffness estimate for Hertzian packings, K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at 200 kPa:
-  // about 200 MPa x A / H).
-  const double bulk = 0.2 * std::cbrt(s.grain.youngs_modulus * s.grain.youngs_modulus * normal_stress);
-  const double stiffness = bulk * area / sample_height;
-  if (s.servo == ServoKind::Stiffness) {
-    double mass = 0.0;
-    for (double m : sim.particles.mass) mass += m;
-    platen.controller =
-        std::make_shared<StiffnessServo>(target_force, platen_cap, mass, stiffness, s.servo_response_periods,
-                                         s.servo_touch_fraction, s.servo_integral_from);
-  } else if (s.servo == ServoKind::Paper) {
-    platen.controller =
-        std::make_shared<PaperServo>(normal_stress, area, pl.d_min, platen_cap, s.servo_update_steps);
-  } else {
-    // The gain gives a response time of servo_response_steps steps; the speed cap defaults to the shear
-    // velocity (dilation is slower than that).
-    const double response = s.servo_response_steps * pl.time_step;  // s
-    const double gain = 1.0 / (stiffness * response);
-    platen.controller =
-        std::make_shared<ForceServo>(target_force, gain, platen_cap, s.servo_filter_steps, 4.0 * response);
-  }
-  sim.walls.push_back(platen);
+  const std::size_t platen_index = add_platen(sim, s, normal_stress, out.velocity);
   sim.time_step_fraction = s.time_step_fraction;  // the automatic step follows at initialise()
   sim.damping_integration = s.damping_integration;
   sim.initialise();
   TestState st;
   st.out = std::move(out);
-  st.platen_index = sim.walls.size() - 1;
+  st.platen_index = platen_index;
   st.t_start = sim.time();
   st.restored = deposition_friction(s) == s.sliding_friction;
   return continue_test(sim, st, s, progress, checkpoint);

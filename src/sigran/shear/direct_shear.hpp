@@ -7,12 +7,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "sigran/contact/pair_table.hpp"
 #include "sigran/core/size_distribution.hpp"
+#include "sigran/io/checkpoint.hpp"
 #include "sigran/micro/frame.hpp"
 #include "sigran/solver/simulation.hpp"
 
@@ -219,15 +221,30 @@ struct TestCheckpoint {
   double interval_seconds = 600.0;
   std::function<bool()> stop_requested;
 };
-struct Interrupted : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 // The consolidation did not hold its target in its time budget; `windows` is the platen's history.
 struct ConsolidationFailed : std::runtime_error {
   ConsolidationFailed(const std::string& what, std::vector<ConsolidationWindow> w)
       : std::runtime_error(what), windows(std::move(w)) {}
   std::vector<ConsolidationWindow> windows;
 };
+
+// A consolidation (of a direct shear test, of each oedometer step) holds when the mean platen stress of
+// windows of this many steps is within the tolerance, and fails after this much simulated time (s).
+constexpr std::uint64_t kConsolidationWindowSteps = 2000;
+constexpr double kConsolidationMaxTime = 0.5;
+
+double solids_volume(const Particles& particles);  // m^3, of the spheres
+
+// The contacts of the sample: grain-grain friction `grain_friction` (the deposition's or the test's), the
+// spec's rolling resistance, damping and wall friction.
+void set_contacts(Simulation& sim, const DirectShearSpec& spec, double grain_friction);
+// The platen's servo (spec.servo) pushing a bed of `sample_height` (m) to `normal_stress` (Pa); its speed
+// cap follows from `velocity` (the shear velocity of a direct shear test) unless spec.platen_max_speed.
+std::shared_ptr<WallController> platen_servo(const Simulation& sim, const DirectShearSpec& spec, double normal_stress,
+                                             double sample_height, double velocity);
+// The platen: a face over the whole box a quarter of a smallest diameter above the bed, driven by
+// platen_servo toward normal_stress. Returns its index in sim.walls.
+std::size_t add_platen(Simulation& sim, const DirectShearSpec& spec, double normal_stress, double velocity);
 
 // Installs the platen above the bed, consolidates to `normal_stress`, restores the shearing friction,
 // shears. `sim` is the prepared sample (a copy per test). Throws std::runtime_error when a particle

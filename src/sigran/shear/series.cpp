@@ -31,55 +31,6 @@ using Clock = std::chrono::steady_clock;
 
 void write_file(const fs::path& path, const std::string& content) { write_atomically(path, {content}); }
 
-// One progress line per stage on stderr: redrawn in place on a terminal; otherwise (a log file) at every
-// tenth of the stage and at least every five minutes, so that a long stage still shows it is alive.
-class StageLine {
- public:
-  explicit StageLine(bool quiet) : quiet_(quiet), terminal_(isatty(fileno(stderr)) != 0) {}
-  void set_prefix(std::string prefix) { prefix_ = std::move(prefix); }
-  void operator()(const std::string& stage, double fraction, const std::string& detail, const Simulation& sim) {
-    if (quiet_) return;
-    const auto now = Clock::now();
-    if (stage != stage_) {
-      if (!stage_.empty() && terminal_) std::fputc('\n', stderr);
-      stage_ = stage;
-      stage_start_ = last_ = now;
-      steps_at_start_ = sim.step_count();
-      fraction_at_start_ = fraction;  // a resumed stage: what is left goes at the pace of this process
-      next_tenth_ = 1;
-    }
-    const double elapsed = std::chrono::duration<double>(now - stage_start_).count();
-    const double since_last = std::chrono::duration<double>(now - last_).count();
-    if (terminal_ && since_last < 0.5 && fraction < 1.0) return;
-    if (!terminal_ && fraction < 0.1 * next_tenth_ && fraction < 1.0 && since_last < kLogInterval_s) return;
-    while (0.1 * next_tenth_ <= fraction) ++next_tenth_;
-    last_ = now;
-    const double rate = elapsed > 0 ? static_cast<double>(sim.step_count() - steps_at_start_) *
-                                          static_cast<double>(sim.particles.size()) / elapsed
-                                    : 0.0;
-    const double done_here = fraction - fraction_at_start_;
-    const std::string left = done_here > 0.01 ? format_duration(elapsed * (1.0 - fraction) / done_here) : "?";
-    std::fprintf(stderr, "%s%s %s %5.1f%%  %.3g particle-steps/s  left %s%s%s   ", terminal_ ? "\r" : "",
-                 prefix_.c_str(), stage.c_str(), 100.0 * fraction, rate, left.c_str(), detail.empty() ? "" : "  ",
-                 detail.c_str());
-    if (!terminal_) std::fputc('\n', stderr);
-    std::fflush(stderr);
-  }
-  void end() {
-    if (!quiet_ && !stage_.empty() && terminal_) std::fputc('\n', stderr);
-    stage_.clear();
-  }
-
- private:
-  static constexpr double kLogInterval_s = 300.0;
-  bool quiet_, terminal_;
-  std::string prefix_, stage_;
-  Clock::time_point stage_start_{}, last_{};
-  std::uint64_t steps_at_start_ = 0;
-  double fraction_at_start_ = 0.0;
-  int next_tenth_ = 1;
-};
-
 std::string sample_json(const SampleReport& s, const DirectShearPlan& p) {
   std::ostringstream os;
   os.precision(8);
@@ -244,6 +195,52 @@ double available_memory_bytes() {
   return 0.0;
 }
 
+Simulation obtain_sample(const SeriesRequest& req, SampleReport& report, StageLine& line, std::ostream& log) {
+  const fs::path checkpoints = req.directory / "checkpoint";
+  const DirectShearSpec& spec = req.spec;
+  const DirectShearPlan p = plan(spec);
+  const fs::path sample_file = checkpoints / "sample.ckpt";
+  Simulation sample;
+  if (req.resume && fs::exists(sample_file)) {
+    const std::string payload = read_checkpoint(sample_file);
+    BinaryReader in(payload, "checkpoint " + sample_file.string());
+    sample.load(in);
+    in.get(report);
+    log << "resuming " << req.directory.string() << " from its prepared sample (" << sample_file.string() << ")\n";
+  } else if (!req.sample_from.empty()) {
+    const fs::path from = req.sample_from / "checkpoint" / "sample.ckpt";
+    const std::string payload = read_checkpoint(from);
+    BinaryReader in(payload, "checkpoint " + from.string());
+    sample.load(in);
+    in.get(report);
+    write_checkpoint(sample_file, payload);  // this run's own, for a resume
+    log << "the prepared sample of " << req.sample_from.string() << " (" << from.string() << ")\n";
+  } else {
+    // Checkpointed at every layer boundary; a stop during a layer restarts that layer on resume.
+    line.set_prefix("sample: ");
+    TestCheckpoint prep;
+    prep.file = checkpoints / "preparation.ckpt";
+    prep.stop_requested = req.stop_requested;
+    if (req.resume && fs::exists(prep.file))
+      log << "resuming the sample preparation from " << prep.file.string() << '\n';
+    sample = prepare_sample(spec, report, std::ref(line), &prep, req.resume);
+    line.end();
+    BinaryWriter w;
+    sample.save(w);
+    w.put(report);
+    write_checkpoint(sample_file, w.take());
+    std::error_code ec;
+    fs::remove(prep.file, ec);  // the prepared sample supersedes it
+  }
+  log << "sample: " << report.count << " particles, height " << report.height * 1e3 << " mm, solid fraction "
+      << report.solid_fraction << ", coordination " << report.coordination
+      << (report.at_rest ? "" : " (a layer did not meet the rest criterion in time)") << std::endl;
+  write_file(req.directory / "sample.json", sample_json(report, p));
+  write_file(req.directory / "sample_sizes.csv", sizes_csv(spec, sample.particles));
+
+  return sample;
+}
+
 SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
   if (req.normal_stresses.empty()) throw std::invalid_argument("no normal stresses to test");
   for (std::size_t a = 0; a < req.normal_stresses.size(); ++a)
@@ -260,48 +257,10 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
   const auto t0 = Clock::now();
   SeriesOutcome out;
   const DirectShearSpec& spec = req.spec;
-  const DirectShearPlan p = plan(spec);
   if (!req.resume) write_file(req.directory / "config.toml", req.resolved_config);
 
   StageLine line(req.quiet);
-  const fs::path sample_file = checkpoints / "sample.ckpt";
-  Simulation sample;
-  if (req.resume && fs::exists(sample_file)) {
-    const std::string payload = read_checkpoint(sample_file);
-    BinaryReader in(payload, "checkpoint " + sample_file.string());
-    sample.load(in);
-    in.get(out.sample);
-    log << "resuming " << req.directory.string() << " from its prepared sample (" << sample_file.string() << ")\n";
-  } else if (!req.sample_from.empty()) {
-    const fs::path from = req.sample_from / "checkpoint" / "sample.ckpt";
-    const std::string payload = read_checkpoint(from);
-    BinaryReader in(payload, "checkpoint " + from.string());
-    sample.load(in);
-    in.get(out.sample);
-    write_checkpoint(sample_file, payload);  // this run's own, for a resume
-    log << "the prepared sample of " << req.sample_from.string() << " (" << from.string() << ")\n";
-  } else {
-    // Checkpointed at every layer boundary; a stop during a layer restarts that layer on resume.
-    line.set_prefix("sample: ");
-    TestCheckpoint prep;
-    prep.file = checkpoints / "preparation.ckpt";
-    prep.stop_requested = req.stop_requested;
-    if (req.resume && fs::exists(prep.file))
-      log << "resuming the sample preparation from " << prep.file.string() << '\n';
-    sample = prepare_sample(spec, out.sample, std::ref(line), &prep, req.resume);
-    line.end();
-    BinaryWriter w;
-    sample.save(w);
-    w.put(out.sample);
-    write_checkpoint(sample_file, w.take());
-    std::error_code ec;
-    fs::remove(prep.file, ec);  // the prepared sample supersedes it
-  }
-  log << "sample: " << out.sample.count << " particles, height " << out.sample.height * 1e3 << " mm, solid fraction "
-      << out.sample.solid_fraction << ", coordination " << out.sample.coordination
-      << (out.sample.at_rest ? "" : " (a layer did not meet the rest criterion in time)") << std::endl;
-  write_file(req.directory / "sample.json", sample_json(out.sample, p));
-  write_file(req.directory / "sample_sizes.csv", sizes_csv(spec, sample.particles));
+  Simulation sample = obtain_sample(req, out.sample, line, log);
 
   std::vector<std::string> curve_files;
   for (std::size_t k = 0; k < req.normal_stresses.size(); ++k) {

@@ -3,6 +3,10 @@
 // Everything lands in one run directory; each file is written as NAME.part and renamed when complete.
 #pragma once
 
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <iosfwd>
@@ -10,6 +14,7 @@
 #include <vector>
 
 #include "sigran/analysis/direct_shear_analysis.hpp"
+#include "sigran/io/progress.hpp"
 #include "sigran/shear/direct_shear.hpp"
 
 namespace sigran {
@@ -74,6 +79,61 @@ std::string stress_label(double stress_pa);
 std::vector<ShearResult> read_series_results(const std::filesystem::path& directory,
                                              const std::vector<double>& normal_stresses,
                                              std::size_t& missing);
+
+// One progress line per stage on stderr: redrawn in place on a terminal; otherwise (a log file) at every
+// tenth of the stage and at least every five minutes, so that a long stage still shows it is alive.
+class StageLine {
+ public:
+  explicit StageLine(bool quiet) : quiet_(quiet), terminal_(isatty(fileno(stderr)) != 0) {}
+  void set_prefix(std::string prefix) { prefix_ = std::move(prefix); }
+  void operator()(const std::string& stage, double fraction, const std::string& detail, const Simulation& sim) {
+    if (quiet_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (stage != stage_) {
+      if (!stage_.empty() && terminal_) std::fputc('\n', stderr);
+      stage_ = stage;
+      stage_start_ = last_ = now;
+      steps_at_start_ = sim.step_count();
+      fraction_at_start_ = fraction;  // a resumed stage: what is left goes at the pace of this process
+      next_tenth_ = 1;
+    }
+    const double elapsed = std::chrono::duration<double>(now - stage_start_).count();
+    const double since_last = std::chrono::duration<double>(now - last_).count();
+    if (terminal_ && since_last < 0.5 && fraction < 1.0) return;
+    if (!terminal_ && fraction < 0.1 * next_tenth_ && fraction < 1.0 && since_last < kLogInterval_s) return;
+    while (0.1 * next_tenth_ <= fraction) ++next_tenth_;
+    last_ = now;
+    const double rate = elapsed > 0 ? static_cast<double>(sim.step_count() - steps_at_start_) *
+                                          static_cast<double>(sim.particles.size()) / elapsed
+                                    : 0.0;
+    const double done_here = fraction - fraction_at_start_;
+    const std::string left = done_here > 0.01 ? format_duration(elapsed * (1.0 - fraction) / done_here) : "?";
+    std::fprintf(stderr, "%s%s %s %5.1f%%  %.3g particle-steps/s  left %s%s%s   ", terminal_ ? "\r" : "",
+                 prefix_.c_str(), stage.c_str(), 100.0 * fraction, rate, left.c_str(), detail.empty() ? "" : "  ",
+                 detail.c_str());
+    if (!terminal_) std::fputc('\n', stderr);
+    std::fflush(stderr);
+  }
+  void end() {
+    if (!quiet_ && !stage_.empty() && terminal_) std::fputc('\n', stderr);
+    stage_.clear();
+  }
+
+ private:
+  static constexpr double kLogInterval_s = 300.0;
+  bool quiet_, terminal_;
+  std::string prefix_, stage_;
+  std::chrono::steady_clock::time_point stage_start_{}, last_{};
+  std::uint64_t steps_at_start_ = 0;
+  double fraction_at_start_ = 0.0;
+  int next_tenth_ = 1;
+};
+
+// The run's prepared sample: read back from this run's checkpoint on a resume, copied from
+// req.sample_from, or prepared (checkpointed at every layer, a stop throws Interrupted); then
+// checkpoint/sample.ckpt, sample.json and sample_sizes.csv are written. Every test of a run directory
+// starts from it (the direct shear series, the oedometer).
+Simulation obtain_sample(const SeriesRequest& req, SampleReport& report, StageLine& line, std::ostream& log);
 
 // Runs the series, printing the plan, the stages and the table to `log`. Throws std::runtime_error
 // (run-time failure) or std::invalid_argument (unusable request, e.g. the directory exists).

@@ -20,7 +20,7 @@ namespace {
 
 // ---- schema ----
 constexpr std::string_view kRootKeys[] = {"test",   "box",           "grain", "wall",  "contact",
-                                          "sample", "consolidation", "shear", "micro", "output"};
+                                          "sample", "consolidation", "shear", "micro", "output", "oedometer"};
 constexpr std::string_view kTestKeys[] = {"kind",    "description", "normal_stresses",
                                           "threads", "replicates",  "jobs"};
 constexpr std::string_view kBoxKeys[] = {"length", "width", "lower_height", "periodic_width",
@@ -55,6 +55,7 @@ constexpr std::string_view kShearKeys[] = {"displacement",
 constexpr std::string_view kMicroKeys[] = {"enabled", "frame_interval", "write_frames", "grid_cell_d50",
                                            "profile_bin_d50"};
 constexpr std::string_view kOutputKeys[] = {"directory"};
+constexpr std::string_view kOedometerKeys[] = {"stresses"};
 
 constexpr OverrideSection kSchema[] = {
     {"test", false, kTestKeys},
@@ -67,6 +68,7 @@ constexpr OverrideSection kSchema[] = {
     {"shear", false, kShearKeys},
     {"micro", false, kMicroKeys},
     {"output", false, kOutputKeys},
+    {"oedometer", false, kOedometerKeys},
 };
 
 std::string num(double x) {
@@ -112,12 +114,7 @@ void fraction(const TableReader& t, std::string_view key, double& value, std::st
 
 // ---- sections ----
 
-void read_test(const TableReader& top, ShearSeriesConfig& c) {
-  const TableReader t = top.table("test", kTestKeys);
-  const auto kind = t.get<std::string>("kind");
-  t.require("kind", kind == "direct_shear",
-            "must be \"direct_shear\" (the only test this runner knows), got \"" + kind + "\"");
-  c.description = t.get<std::string>("description", "");
+void read_normal_stresses(const TableReader& t, ShearSeriesConfig& c) {
   c.normal_stresses = t.get<std::vector<double>>("normal_stresses", {50e3, 200e3, 400e3});
   t.require("normal_stresses", !c.normal_stresses.empty(), "must list at least one normal stress (Pa)");
   for (std::size_t k = 0; k < c.normal_stresses.size(); ++k)
@@ -132,6 +129,19 @@ void read_test(const TableReader& top, ShearSeriesConfig& c) {
       t.require("normal_stresses", std::string(la) != lb,
                 std::string("the normal stress ") + la + " kPa appears twice: each test needs its own directory");
     }
+}
+
+void read_test(const TableReader& top, ShearSeriesConfig& c) {
+  const TableReader t = top.table("test", kTestKeys);
+  c.kind = t.get<std::string>("kind");
+  t.require("kind", c.kind == "direct_shear" || c.kind == "oedometer",
+            "must be \"direct_shear\" or \"oedometer\", got \"" + c.kind + "\"");
+  c.description = t.get<std::string>("description", "");
+  if (c.kind == "oedometer") {
+    if (t.has("normal_stresses")) t.fail("normal_stresses", "an oedometer's load path is oedometer.stresses");
+  } else {
+    read_normal_stresses(t, c);
+  }
   const auto threads = t.get<std::int64_t>("threads", 0);
   t.require("threads", threads >= 0 && threads <= 4096, "must be 0 (OpenMP default) or a thread count");
   c.threads = static_cast<int>(threads);
@@ -359,6 +369,29 @@ void check_consistency(const TableReader& box, const TableReader& sample, const 
                        " Pa): the pour is softer, then stiffened");
 }
 
+// The load path of an oedometer test (test.kind = "oedometer"): stresses held one after the other.
+void read_oedometer(const TableReader& top, ShearSeriesConfig& c) {
+  if (c.kind != "oedometer") {
+    if (top.has("oedometer")) top.fail("oedometer", "only used with test.kind = \"oedometer\"");
+    return;
+  }
+  if (!top.has("oedometer")) top.fail("oedometer", "an oedometer test needs its load path: [oedometer] stresses = [...]");
+  const TableReader t = top.table("oedometer", kOedometerKeys);
+  c.oedometer_stresses = t.get<std::vector<double>>("stresses");
+  t.require("stresses", c.oedometer_stresses.size() >= 2 && c.oedometer_stresses.size() <= 100,
+            "must list from 2 to 100 stresses (Pa), the load path held one after the other");
+  for (std::size_t k = 0; k < c.oedometer_stresses.size(); ++k) {
+    const double x = c.oedometer_stresses[k];
+    t.require("stresses", std::isfinite(x) && x > 0.0 && x < 1e9,
+              "element " + std::to_string(k) + " (" + num(x) + ") must be positive and below 1e9 (Pa)");
+    if (k > 0)
+      t.require("stresses", x != c.oedometer_stresses[k - 1],
+                "element " + std::to_string(k) + " repeats the stress before it (each step must change the load)");
+  }
+  if (c.replicates > 1)
+    top.fail("test", "an oedometer test runs one sample: test.replicates must be 1");
+}
+
 ShearSeriesConfig build(toml::table root, const std::string& file,
                         const std::vector<std::string>& overrides) {
   ShearSeriesConfig c;
@@ -387,6 +420,7 @@ ShearSeriesConfig build(toml::table root, const std::string& file,
                         "is a smoke-test limit: it needs shear.max_steps too (a full test shears only a "
                         "consolidated sample)");
   read_micro(section(top, "micro", kMicroKeys), s);
+  read_oedometer(top, c);
   const TableReader output = section(top, "output", kOutputKeys);
   c.output_directory = output.get<std::string>("directory", "runs/" + c.name);
   output.require("directory", !c.output_directory.empty(), "must not be empty");

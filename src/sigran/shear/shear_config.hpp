@@ -24,7 +24,9 @@ struct ShearSeriesConfig {
   // reproduces the spec.
   toml::table resolved;
   DirectShearSpec spec;
-  std::vector<double> normal_stresses;  // Pa, in the order given
+  std::string kind = "direct_shear";    // test.kind: "direct_shear" or "oedometer"
+  std::vector<double> normal_stresses;  // Pa, in the order given (direct shear)
+  std::vector<double> oedometer_stresses;  // Pa, the oedometer's load path in order
   std::string output_directory;         // "runs/<stem>" unless given
   int threads = 0;                      // 0: OpenMP's default
   int replicates = 1;                   // samples from seeds seed, seed + 1, ...: one series each

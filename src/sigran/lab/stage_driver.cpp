@@ -1,0 +1,61 @@
+// The stage driver (stage_driver.hpp): guards, checkpoints and progress between a test's stages.
+#include "sigran/lab/stage_driver.hpp"
+
+#include <chrono>
+#include <string>
+
+#include "sigran/io/checkpoint.hpp"
+#include "sigran/solver/guards.hpp"
+
+namespace sigran {
+
+namespace {
+
+std::string save_state(const Simulation& sim, const Stages& stages, std::size_t next, std::uint64_t tag) {
+  BinaryWriter w;
+  w.put(tag);
+  sim.save(w);
+  w.put<std::uint64_t>(next);
+  w.put<std::uint64_t>(stages.size());
+  for (const auto& s : stages) s->save(w);
+  w.put(tag);
+  return w.take();
+}
+
+}  // namespace
+
+void run_stages(Simulation& sim, Stages& stages, std::size_t& next, const StageRun& run) {
+  GuardLimits limits = resolve_guard_limits(sim, GuardLimits{});
+  auto last_checkpoint = std::chrono::steady_clock::now();
+  while (next < stages.size()) {
+    Stage& stage = *stages[next];
+    const bool done = stage.run(sim, limits.interval);
+    enforce_guards(sim, limits);  // a checkpoint only of a state the guards passed
+    if (run.progress) run.progress(stage.name(), done ? 1.0 : stage.fraction(), stage.detail(), sim);
+    if (done) ++next;
+    if (run.checkpoint.empty()) continue;
+    const bool stop = run.stop_requested && run.stop_requested();
+    const auto now = std::chrono::steady_clock::now();
+    if (!stop && std::chrono::duration<double>(now - last_checkpoint).count() < run.checkpoint_interval_s) continue;
+    write_checkpoint(run.checkpoint, save_state(sim, stages, next, run.tag));
+    last_checkpoint = now;
+    if (stop)
+      throw Interrupted("interrupted at t = " + std::to_string(sim.time()) + " s (step " +
+                        std::to_string(sim.step_count()) + "); checkpoint " + run.checkpoint.string());
+  }
+}
+
+void load_stages(const std::filesystem::path& file, std::uint64_t tag, Simulation& sim, Stages& stages,
+                 std::size_t& next) {
+  const std::string payload = read_checkpoint(file);
+  BinaryReader in(payload, "checkpoint " + file.string());
+  if (in.get<std::uint64_t>() != tag) in.fail("not a checkpoint of this test (or of another version)");
+  sim.load(in);
+  next = in.get<std::uint64_t>();
+  if (in.get<std::uint64_t>() != stages.size() || next > stages.size())
+    in.fail("its stages are not this configuration's");
+  for (auto& s : stages) s->load(in);
+  if (in.get<std::uint64_t>() != tag || !in.at_end()) in.fail("the test state does not end where it should");
+}
+
+}  // namespace sigran

@@ -1,0 +1,58 @@
+// The stages of a laboratory test and the one driver that runs them: a test is a list of stages (load
+// to a stress, hold, unload, shear...) over one simulation; the driver owns what every test needs
+// between them: the guards, the checkpoints (every interval of wall-clock time and on a stop request)
+// with the resume from them, and the progress line. A stage only steps the simulation and keeps its own
+// records.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "sigran/io/binary_io.hpp"
+#include "sigran/solver/simulation.hpp"
+
+namespace sigran {
+
+class Stage {
+ public:
+  virtual ~Stage() = default;
+  virtual std::string name() const = 0;  // for the progress line and messages: "load to 200 kPa"
+  // Runs from a complete state for at most max_steps steps (through Simulation::run_while); returns
+  // true when the stage is done. Throws std::runtime_error when it cannot be (a target not held in its
+  // time budget, say), naming the stage.
+  virtual bool run(Simulation& sim, std::uint64_t max_steps) = 0;
+  virtual double fraction() const = 0;                 // of the stage done, in [0, 1]
+  virtual std::string detail() const { return {}; }   // a short state for the progress line
+  // Everything the stage has gathered and needs to go on, for the checkpoints: bit for bit.
+  virtual void save(BinaryWriter& out) const = 0;
+  virtual void load(BinaryReader& in) = 0;
+};
+
+using Stages = std::vector<std::unique_ptr<Stage>>;
+
+struct StageRun {
+  // Checkpoints: "" for none. Written atomically every interval_s of wall-clock time between calls of a
+  // stage, and when stop_requested() (polled between them, at least every guard interval) returns true,
+  // after which Interrupted (io/checkpoint.hpp) is thrown.
+  std::filesystem::path checkpoint;
+  double checkpoint_interval_s = 600.0;
+  std::function<bool()> stop_requested;
+  std::uint64_t tag = 0;  // names the test in its checkpoints: a resume refuses another test's
+  // Progress: stage name, fraction, detail, the simulation.
+  std::function<void(const std::string&, double, const std::string&, const Simulation&)> progress;
+};
+
+// Runs stages[next..] to their end; `next` is advanced as each completes. The simulation must be
+// initialised. Throws what a stage throws, GuardError on a guard trip (no checkpoint of that state).
+void run_stages(Simulation& sim, Stages& stages, std::size_t& next, const StageRun& run);
+
+// Reads a checkpoint of run_stages into `sim`, `next` and `stages` (built as for the interrupted run:
+// the same kinds in the same order). Throws std::runtime_error naming the file when it is not one.
+void load_stages(const std::filesystem::path& file, std::uint64_t tag, Simulation& sim, Stages& stages,
+                 std::size_t& next);
+
+}  // namespace sigran
