@@ -473,7 +473,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 4096));
   run_cmd->add_flag("--quiet,-q", quiet, "no progress or summary lines on stderr");
 
-  CLI::App* shear_cmd = app.add_subcommand("shear", "run a direct shear test series into a run directory");
+  CLI::App* shear_cmd = app.add_subcommand(
+      "shear", "run a test file (test.kind: a direct shear series, or an oedometer) into a run directory");
+  shear_cmd->alias("test");
   bool dry_run = false;
   double checkpoint_minutes = 10.0;
   shear_cmd->add_option("FILE", file, "direct shear configuration (TOML; see examples/README.md)")
@@ -554,7 +556,7 @@ int main(int argc, char** argv) {
   calibrate_cmd->add_flag("--quiet,-q", quiet, "no progress lines on stderr");
 
   CLI::App* resume_cmd =
-      app.add_subcommand("resume", "continue a stopped direct shear series from its last checkpoint");
+      app.add_subcommand("resume", "continue a stopped test, series or study from its last checkpoint");
   std::string resume_dir;
   resume_cmd->add_option("DIR", resume_dir, "the series' run directory (holds config.toml and checkpoint/)")
       ->required();
@@ -599,7 +601,8 @@ int main(int argc, char** argv) {
                      checkpoint_minutes);
       const std::filesystem::path config = std::filesystem::path(resume_dir) / "config.toml";
       if (!std::filesystem::exists(config)) {
-        error_line(config.string() + ": missing: " + resume_dir + " is not a direct shear run directory");
+        error_line(config.string() + ": missing: " + resume_dir +
+                   " is not the run directory of a test (sigran shear or sigran test)");
         return 2;
       }
       return shear(config.string(), {}, resume_dir, false, threads, quiet, false, argv[0], true,
