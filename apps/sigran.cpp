@@ -22,6 +22,7 @@
 #include "sigran/analysis/direct_shear_analysis.hpp"
 #include "sigran/io/progress.hpp"
 #include "sigran/lab/oedometer.hpp"
+#include "sigran/lab/triaxial.hpp"
 #include "sigran/scene/run_output.hpp"
 #include "sigran/scene/scenario.hpp"
 #include "sigran/shear/calibration.hpp"
@@ -403,6 +404,26 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
   stop_on_signals();
   req.plot_script = find_plot_script(program);
   const int n_threads = threads_in_use();
+  if (cfg.kind == "triaxial") {
+    sigran::TriaxialRequest tx;
+    tx.run = req;
+    tx.triaxial.confining_stress = cfg.triaxial_confining_stress;
+    tx.triaxial.axial_strain = cfg.triaxial_axial_strain;
+    tx.triaxial.record_interval = cfg.triaxial_record_interval;
+    return run_command(
+        [&] {
+          const sigran::DirectShearPlan pl = sigran::plan(req.spec);
+          fmt::print(stderr,
+                     "sigran: {}: triaxial compression at {:g} kPa to an axial strain of {:g}; {} particles, "
+                     "dt = {:.3g} s -> {}\n",
+                     cfg.name, tx.triaxial.confining_stress / 1e3, tx.triaxial.axial_strain, pl.count,
+                     pl.time_step, req.directory.string());
+          if (dry_run) return 0;
+          (void)sigran::run_triaxial(tx, std::cout);
+          return 0;
+        },
+        "sigran resume " + req.directory.string(), true);
+  }
   if (cfg.kind == "oedometer") {
     sigran::OedometerRequest oed;
     oed.run = req;
@@ -473,8 +494,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 4096));
   run_cmd->add_flag("--quiet,-q", quiet, "no progress or summary lines on stderr");
 
-  CLI::App* shear_cmd = app.add_subcommand(
-      "shear", "run a test file (test.kind: a direct shear series, or an oedometer) into a run directory");
+  CLI::App* shear_cmd = app.add_subcommand("shear",
+                                           "run a test file (test.kind: a direct shear series, an oedometer "
+                                           "or a triaxial test) into a run directory");
   shear_cmd->alias("test");
   bool dry_run = false;
   double checkpoint_minutes = 10.0;

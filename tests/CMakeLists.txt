@@ -171,13 +171,17 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
   set_tests_properties(cli.shear_stop_and_resume_same_bytes PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()
 
-# The oedometer test through the program: a small load path, its physics' signs, and a stop and resume
-# to the same bytes (cli/check_oedometer.py).
+# The oedometer and triaxial tests through the program: a small run each, the signs its physics must
+# show, and a stop and resume to the same bytes (cli/check_oedometer.py, cli/check_triaxial.py).
 if(EXISTS ${SIGRAN_PLOT_PYTHON})
   add_test(NAME cli.oedometer_path_and_resume
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_oedometer.py $<TARGET_FILE:sigran_cli>
                    ${PROJECT_SOURCE_DIR}/examples/oedometer_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/oedometer)
   set_tests_properties(cli.oedometer_path_and_resume PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+  add_test(NAME cli.triaxial_cell_and_resume
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_triaxial.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples/triaxial_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/triaxial)
+  set_tests_properties(cli.triaxial_cell_and_resume PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()
 
 # Replicates through the program: two tiny series in parallel processes, their mean and sd recomputed from

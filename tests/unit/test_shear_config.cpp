@@ -278,6 +278,16 @@ TEST(ShearConfig, OedometerExampleIsItsLoadPath) {
   EXPECT_EQ(prepared_sample_mismatch(c.resolved, q.resolved), "");
 }
 
+TEST(ShearConfig, TriaxialExampleIsACubicalCell) {
+  const ShearSeriesConfig c = load_shear_config(example("triaxial_quick.toml"));
+  EXPECT_EQ(c.kind, "triaxial");
+  EXPECT_EQ(c.triaxial_confining_stress, 100e3);
+  EXPECT_EQ(c.triaxial_axial_strain, 0.15);
+  EXPECT_EQ(c.triaxial_record_interval, 1e-3);
+  EXPECT_FALSE(c.spec.periodic_width);
+  EXPECT_GT(c.spec.lower_height, c.spec.sample_height);  // the lower walls hold the whole sample
+}
+
 struct BadShearInput {
   std::string name, text;
   std::vector<std::string> overrides;
@@ -319,7 +329,7 @@ INSTANTIATE_TEST_SUITE_P(
                       "bad.toml:4: key 'consolidation.max_steps': ",
                       "needs shear.max_steps too"},
         BadShearInput{"WrongKind",
-                      "[test]\nkind = \"triaxial\"\n",
+                      "[test]\nkind = \"shear_box\"\n",
                       {},
                       "bad.toml:2: key 'test.kind': ",
                       "must be \"direct_shear\""},
@@ -358,6 +368,33 @@ INSTANTIATE_TEST_SUITE_P(
                       kHead + "[oedometer]\nstresses = [1e5, 2e5]\n",
                       {},
                       "bad.toml:3: key 'oedometer': ",
+                      "only used with test.kind"},
+        BadShearInput{
+            "TriaxialInAPeriodicSlice",
+            "[test]\nkind = \"triaxial\"\n[triaxial]\nconfining_stress = 1e5\n[box]\nperiodic_width = true\n",
+            {},
+            "bad.toml:6: key 'box.periodic_width': ",
+            "four side walls"},
+        BadShearInput{"TriaxialWithoutItsSection",
+                      "[test]\nkind = \"triaxial\"\n",
+                      {},
+                      "bad.toml:1: key 'triaxial': ",
+                      "needs [triaxial] confining_stress"},
+        BadShearInput{"TriaxialNegativeStress",
+                      "[test]\nkind = \"triaxial\"\n[triaxial]\nconfining_stress = -1e5\n",
+                      {},
+                      "bad.toml:4: key 'triaxial.confining_stress': ",
+                      "must be positive"},
+        BadShearInput{"TriaxialCoarseRecord",
+                      "[test]\nkind = \"triaxial\"\n[triaxial]\nconfining_stress = 1e5\naxial_strain = "
+                      "0.1\nrecord_interval = 0.05\n",
+                      {},
+                      "bad.toml:6: key 'triaxial.record_interval': ",
+                      "at most a tenth of axial_strain"},
+        BadShearInput{"TriaxialSectionInADirectShear",
+                      kHead + "[triaxial]\nconfining_stress = 1e5\n",
+                      {},
+                      "bad.toml:3: key 'triaxial': ",
                       "only used with test.kind"},
         BadShearInput{"MissingKind",
                       "[test]\nthreads = 1\n",

@@ -119,6 +119,10 @@ class StiffnessServo final : public WallController {
   Vec3 velocity(const Wall& wall, double time, double dt) override;
   void save(BinaryWriter& out) const override;
   double stiffness() const { return stiffness_; }  // N/m, in use
+  double target_force() const { return target_force_; }
+  // A new target (N) on a face whose area changes as its neighbours move (a triaxial cell's walls): the
+  // stiffness and the integral carry on.
+  void set_target_force(double force) { target_force_ = force; }
   bool measured() const { return measured_; }      // from the bed's own secant
   double response_time() const { return response_periods_ * std::sqrt(mass_ / stiffness_); }  // s
 

@@ -2,11 +2,8 @@
 #include "sigran/lab/oedometer.hpp"
 
 #include <fmt/format.h>
-#include <spawn.h>
-#include <sys/wait.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -15,9 +12,8 @@
 
 #include "sigran/io/atomic_file.hpp"
 #include "sigran/io/progress.hpp"
+#include "sigran/io/python_script.hpp"
 #include "sigran/lab/stage_driver.hpp"
-
-extern char** environ;
 
 namespace sigran {
 
@@ -183,19 +179,6 @@ std::string windows_csv(const Stages& stages) {
   return s;
 }
 
-// The figure, by a Python script run without a shell (no quoting of the paths): true when it drew it.
-bool draw(const fs::path& script, const fs::path& directory) {
-  if (script.empty() || !fs::exists(script)) return false;
-  std::string python = "/usr/bin/python3", s = script.string(), d = directory.string();
-  char* argv[] = {python.data(), s.data(), d.data(), nullptr};
-  pid_t pid = 0;
-  if (posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv, environ) != 0) return false;
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0)
-    if (errno != EINTR) return false;
-  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
-}
-
 }  // namespace
 
 OedometerResult analyse_oedometer(std::vector<OedometerRow> rows) {
@@ -305,7 +288,8 @@ OedometerResult run_oedometer(const OedometerRequest& req, std::ostream& log) {
                              : "");
   log << fmt::format("compression index {:.4g}, swelling index {:.4g}\n", r.compression_index, r.swelling_index);
   if (!run.plot_script.empty()) {
-    const bool drawn = draw(fs::path(run.plot_script).parent_path() / "plot_oedometer.py", run.directory);
+    const bool drawn =
+        run_python_script(fs::path(run.plot_script).parent_path() / "plot_oedometer.py", run.directory);
     log << (drawn ? "figure: oedometer.png\n" : "figure not made (needs Debian's python3-matplotlib)\n");
   }
   log << "oedometer done in " << format_duration(wall) << "; results in " << run.directory.string() << '\n';

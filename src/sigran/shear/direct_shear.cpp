@@ -141,6 +141,12 @@ void set_contacts(Simulation& sim, const DirectShearSpec& s, double grain_fricti
   sim.set_pair(kGrain, kWall, walls);
 }
 
+double bed_stiffness_estimate(const DirectShearSpec& s, double stress, double area, double depth) {
+  // Hertzian packings: K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at 200 kPa: about 200 MPa x A / H).
+  const double bulk = 0.2 * std::cbrt(s.grain.youngs_modulus * s.grain.youngs_modulus * stress);
+  return bulk * area / depth;
+}
+
 std::shared_ptr<WallController> platen_servo(const Simulation& sim, const DirectShearSpec& s, double normal_stress,
                                              double sample_height, double velocity) {
   const DirectShearPlan pl = plan(s);
@@ -149,10 +155,7 @@ std::shared_ptr<WallController> platen_servo(const Simulation& sim, const Direct
   const double platen_cap = s.platen_max_speed > 0.0                ? s.platen_max_speed
                             : s.servo == ServoKind::Stiffness ? 5.0 * velocity
                                                               : velocity;
-  // Bed stiffness estimate for Hertzian packings, K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at 200 kPa:
-  // about 200 MPa x A / H).
-  const double bulk = 0.2 * std::cbrt(s.grain.youngs_modulus * s.grain.youngs_modulus * normal_stress);
-  const double stiffness = bulk * area / sample_height;
+  const double stiffness = bed_stiffness_estimate(s, normal_stress, area, sample_height);
   if (s.servo == ServoKind::Stiffness) {
     double mass = 0.0;
     for (double m : sim.particles.mass) mass += m;

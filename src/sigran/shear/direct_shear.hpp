@@ -238,6 +238,9 @@ double solids_volume(const Particles& particles);  // m^3, of the spheres
 // The contacts of the sample: grain-grain friction `grain_friction` (the deposition's or the test's), the
 // spec's rolling resistance, damping and wall friction.
 void set_contacts(Simulation& sim, const DirectShearSpec& spec, double grain_friction);
+// N/m: the elastic stiffness of a bed of these grains under `stress` (Pa), loaded over `area` (m^2) across
+// `depth` (m): what a stiffness servo starts from.
+double bed_stiffness_estimate(const DirectShearSpec& spec, double stress, double area, double depth);
 // The platen's servo (spec.servo) pushing a bed of `sample_height` (m) to `normal_stress` (Pa); its speed
 // cap follows from `velocity` (the shear velocity of a direct shear test) unless spec.platen_max_speed.
 std::shared_ptr<WallController> platen_servo(const Simulation& sim, const DirectShearSpec& spec, double normal_stress,

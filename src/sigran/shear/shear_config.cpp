@@ -19,8 +19,9 @@ namespace sigran {
 namespace {
 
 // ---- schema ----
-constexpr std::string_view kRootKeys[] = {"test",   "box",           "grain", "wall",  "contact",
-                                          "sample", "consolidation", "shear", "micro", "output", "oedometer"};
+constexpr std::string_view kRootKeys[] = {"test",    "box",    "grain",         "wall",
+                                          "contact", "sample", "consolidation", "shear",
+                                          "micro",   "output", "oedometer",     "triaxial"};
 constexpr std::string_view kTestKeys[] = {"kind",    "description", "normal_stresses",
                                           "threads", "replicates",  "jobs"};
 constexpr std::string_view kBoxKeys[] = {"length", "width", "lower_height", "periodic_width",
@@ -56,6 +57,7 @@ constexpr std::string_view kMicroKeys[] = {"enabled", "frame_interval", "write_f
                                            "profile_bin_d50"};
 constexpr std::string_view kOutputKeys[] = {"directory"};
 constexpr std::string_view kOedometerKeys[] = {"stresses"};
+constexpr std::string_view kTriaxialKeys[] = {"confining_stress", "axial_strain", "record_interval"};
 
 constexpr OverrideSection kSchema[] = {
     {"test", false, kTestKeys},
@@ -69,6 +71,7 @@ constexpr OverrideSection kSchema[] = {
     {"micro", false, kMicroKeys},
     {"output", false, kOutputKeys},
     {"oedometer", false, kOedometerKeys},
+    {"triaxial", false, kTriaxialKeys},
 };
 
 std::string num(double x) {
@@ -134,11 +137,14 @@ void read_normal_stresses(const TableReader& t, ShearSeriesConfig& c) {
 void read_test(const TableReader& top, ShearSeriesConfig& c) {
   const TableReader t = top.table("test", kTestKeys);
   c.kind = t.get<std::string>("kind");
-  t.require("kind", c.kind == "direct_shear" || c.kind == "oedometer",
-            "must be \"direct_shear\" or \"oedometer\", got \"" + c.kind + "\"");
+  t.require("kind", c.kind == "direct_shear" || c.kind == "oedometer" || c.kind == "triaxial",
+            "must be \"direct_shear\", \"oedometer\" or \"triaxial\", got \"" + c.kind + "\"");
   c.description = t.get<std::string>("description", "");
   if (c.kind == "oedometer") {
     if (t.has("normal_stresses")) t.fail("normal_stresses", "an oedometer's load path is oedometer.stresses");
+  } else if (c.kind == "triaxial") {
+    if (t.has("normal_stresses"))
+      t.fail("normal_stresses", "a triaxial test's stress is triaxial.confining_stress");
   } else {
     read_normal_stresses(t, c);
   }
@@ -326,7 +332,7 @@ void read_micro(const TableReader& t, DirectShearSpec& s) {
 
 // Checks across sections, once every value is read.
 void check_consistency(const TableReader& box, const TableReader& sample, const TableReader& shear,
-                       DirectShearSpec& s) {
+                       DirectShearSpec& s, const std::string& kind) {
   if (s.wall_thickness > 0.0)
     box.require("wall_thickness", s.wall_thickness > s.shear_displacement,
                 "must exceed shear.displacement (" + num(s.shear_displacement) +
@@ -359,7 +365,8 @@ void check_consistency(const TableReader& box, const TableReader& sample, const 
                 "a periodic slice must be at least " + num(needed) +
                     " m wide (twice the largest grain plus the neighbour-list skin)");
   }
-  if (s.count == 0)
+  // A triaxial cell is the lower half: the sample stays below its top (checked on the prepared sample).
+  if (s.count == 0 && kind != "triaxial")
     sample.require("height", s.sample_height > s.lower_height,
                    "must exceed box.lower_height (" + num(s.lower_height) +
                        " m): the sample must reach above the shear plane");
@@ -392,6 +399,31 @@ void read_oedometer(const TableReader& top, ShearSeriesConfig& c) {
     top.fail("test", "an oedometer test runs one sample: test.replicates must be 1");
 }
 
+// A triaxial test (test.kind = "triaxial"): its confining stress and how far it compresses.
+void read_triaxial(const TableReader& top, const TableReader& box, ShearSeriesConfig& c) {
+  if (c.kind != "triaxial") {
+    if (top.has("triaxial")) top.fail("triaxial", "only used with test.kind = \"triaxial\"");
+    return;
+  }
+  if (!top.has("triaxial")) top.fail("triaxial", "a triaxial test needs [triaxial] confining_stress = ...");
+  const TableReader t = top.table("triaxial", kTriaxialKeys);
+  c.triaxial_confining_stress = t.get<double>("confining_stress");
+  t.require("confining_stress",
+            std::isfinite(c.triaxial_confining_stress) && c.triaxial_confining_stress > 0.0 &&
+                c.triaxial_confining_stress < 1e9,
+            "must be positive and below 1e9 (Pa)");
+  c.triaxial_axial_strain = t.get<double>("axial_strain", c.triaxial_axial_strain);
+  t.require("axial_strain", c.triaxial_axial_strain > 0.0 && c.triaxial_axial_strain <= 0.5,
+            "must lie in (0, 0.5] (the axial strain the compression ends at)");
+  c.triaxial_record_interval = t.get<double>("record_interval", c.triaxial_record_interval);
+  t.require("record_interval",
+            c.triaxial_record_interval > 0.0 && c.triaxial_record_interval <= 0.1 * c.triaxial_axial_strain,
+            "must be positive and at most a tenth of axial_strain (of axial strain between rows)");
+  if (c.spec.periodic_width)
+    box.fail("periodic_width", "a triaxial cell needs its four side walls: periodic_width = false");
+  if (c.replicates > 1) top.fail("test", "a triaxial test runs one sample: test.replicates must be 1");
+}
+
 ShearSeriesConfig build(toml::table root, const std::string& file,
                         const std::vector<std::string>& overrides) {
   ShearSeriesConfig c;
@@ -421,10 +453,11 @@ ShearSeriesConfig build(toml::table root, const std::string& file,
                         "consolidated sample)");
   read_micro(section(top, "micro", kMicroKeys), s);
   read_oedometer(top, c);
+  read_triaxial(top, box, c);
   const TableReader output = section(top, "output", kOutputKeys);
   c.output_directory = output.get<std::string>("directory", "runs/" + c.name);
   output.require("directory", !c.output_directory.empty(), "must not be empty");
-  check_consistency(box, sample, shear, s);
+  check_consistency(box, sample, shear, s, c.kind);
   return c;
 }
 
