@@ -182,6 +182,11 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_triaxial.py $<TARGET_FILE:sigran_cli>
                    ${PROJECT_SOURCE_DIR}/examples/triaxial_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/triaxial)
   set_tests_properties(cli.triaxial_cell_and_resume PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+  # A direct shear test with the linear spring-dashpot contacts: held, sheared, its books closed.
+  add_test(NAME cli.shear_linear_contacts
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_linear_shear.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples/direct_shear_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/linear_shear)
+  set_tests_properties(cli.shear_linear_contacts PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
 endif()
 
 # Replicates through the program: two tiny series in parallel processes, their mean and sd recomputed from

@@ -3,7 +3,9 @@
 // round-trips through toml++'s writer, and each kind of bad input is refused with "FILE:LINE: key".
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -288,6 +290,20 @@ TEST(ShearConfig, TriaxialExampleIsACubicalCell) {
   EXPECT_GT(c.spec.lower_height, c.spec.sample_height);  // the lower walls hold the whole sample
 }
 
+TEST(ShearConfig, LinearContactsTakeTheirStiffnesses) {
+  const ShearSeriesConfig c = load_shear_config(
+      example("direct_shear_quick.toml"),
+      {"contact.model=\"linear\"", "contact.normal_stiffness=2e5", "contact.wall_normal_stiffness=4e5",
+       "contact.damping_ratio=0.5", "sample.deposition_youngs_modulus=0"});
+  EXPECT_EQ(c.spec.contact_model, ContactModel::LinearSpringDashpot);
+  EXPECT_EQ(c.spec.normal_stiffness, 2e5);
+  EXPECT_EQ(c.spec.wall_normal_stiffness, 4e5);
+  // The time step: 0.2 sqrt(m_min / k_n) of the lightest grain on the stiffer (wall) pair.
+  const DirectShearPlan p = plan(c.spec);
+  const double m_min = c.spec.grain.density * std::numbers::pi / 6.0 * std::pow(p.d_min, 3);
+  EXPECT_NEAR(p.time_step, 0.2 * std::sqrt(m_min / 4e5), 1e-12 * p.time_step);
+}
+
 struct BadShearInput {
   std::string name, text;
   std::vector<std::string> overrides;
@@ -396,6 +412,33 @@ INSTANTIATE_TEST_SUITE_P(
                       {},
                       "bad.toml:3: key 'triaxial': ",
                       "only used with test.kind"},
+        BadShearInput{"LinearWithoutStiffness",
+                      kHead + "[contact]\nmodel = \"linear\"\ndamping_ratio = 0.5\n",
+                      {},
+                      "bad.toml:3: key 'contact.normal_stiffness': ",
+                      "required key is missing"},
+        BadShearInput{"StiffnessOfAHertzContact",
+                      kHead + "[contact]\nnormal_stiffness = 1e5\n",
+                      {},
+                      "bad.toml:4: key 'contact.normal_stiffness': ",
+                      "only used with model = \"linear\""},
+        BadShearInput{"LinearDampingOfOne",
+                      kHead + "[contact]\nmodel = \"linear\"\nnormal_stiffness = 1e5\n",
+                      {},
+                      "bad.toml:3: key 'contact.damping_ratio': ",
+                      "must be below 1 with the linear model"},
+        BadShearInput{
+            "LinearSoftPour",
+            kHead + "[contact]\nmodel = \"linear\"\nnormal_stiffness = 1e5\ndamping_ratio = 0.5\n[sample]\n"
+                    "deposition_youngs_modulus = 5e6\n",
+            {},
+            "bad.toml:8: key 'sample.deposition_youngs_modulus': ",
+            "linear contacts keep"},
+        BadShearInput{"UnknownContactModel",
+                      kHead + "[contact]\nmodel = \"jkr\"\n",
+                      {},
+                      "bad.toml:4: key 'contact.model': ",
+                      "must be \"hertz_mindlin\" or \"linear\""},
         BadShearInput{"MissingKind",
                       "[test]\nthreads = 1\n",
                       {},

@@ -1,6 +1,8 @@
 // Direct shear protocol (see direct_shear.hpp): box, layered deposition, consolidation, shearing, records.
 #include "sigran/shear/direct_shear.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,15 +13,14 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <fmt/format.h>
-
+#include "sigran/contact/linear_spring_dashpot.hpp"
 #include "sigran/core/generate.hpp"
+#include "sigran/geometry/box.hpp"
 #include "sigran/io/binary_io.hpp"
 #include "sigran/io/checkpoint.hpp"
-#include "sigran/solver/guards.hpp"
-#include "sigran/geometry/box.hpp"
 #include "sigran/measure/packing.hpp"
 #include "sigran/prepare/settle.hpp"
+#include "sigran/solver/guards.hpp"
 
 namespace sigran {
 
@@ -120,7 +121,14 @@ DirectShearPlan plan(const DirectShearSpec& s) {
   p.box_wall_height = std::max(height, s.lower_height) + cloud + 2.0 * p.d_max;
   Material g = s.grain;
   if (g.shear_modulus <= 0.0) g.shear_modulus = g.youngs_modulus / (2.0 * (1.0 + g.poisson_ratio));
-  p.time_step = s.time_step_fraction * rayleigh_time_step(0.5 * p.d_min, g);
+  if (s.contact_model == ContactModel::LinearSpringDashpot) {
+    // The linear model's critical step, sqrt(m / k_n), of the lightest grain on the stiffer pair.
+    const double m_min = g.density * std::numbers::pi / 6.0 * p.d_min * p.d_min * p.d_min;
+    p.time_step = s.time_step_fraction *
+                  linear::critical_time_step(m_min, std::max(s.normal_stiffness, s.wall_normal_stiffness));
+  } else {
+    p.time_step = s.time_step_fraction * rayleigh_time_step(0.5 * p.d_min, g);
+  }
   return p;
 }
 
@@ -135,13 +143,26 @@ void set_contacts(Simulation& sim, const DirectShearSpec& s, double grain_fricti
   grains.sliding_friction = grain_friction;
   grains.rolling_friction = s.rolling_friction;
   grains.damping_ratio = s.damping_ratio;
+  grains.model = s.contact_model;
+  grains.normal_stiffness = s.normal_stiffness;
+  grains.tangential_stiffness = s.tangential_stiffness;
   PairInput walls = grains;
   walls.sliding_friction = s.wall_friction;
+  if (s.wall_normal_stiffness > 0.0) {  // the grains' ratio of tangential to normal stiffness
+    walls.normal_stiffness = s.wall_normal_stiffness;
+    walls.tangential_stiffness = s.tangential_stiffness > 0.0
+                                     ? s.tangential_stiffness * s.wall_normal_stiffness / s.normal_stiffness
+                                     : 0.0;
+  }
   sim.set_pair(kGrain, kGrain, grains);
   sim.set_pair(kGrain, kWall, walls);
 }
 
 double bed_stiffness_estimate(const DirectShearSpec& s, double stress, double area, double depth) {
+  // Linear contacts: a column of H / d contacts per d^2 of the area gives k_n A / (d H); a random dense
+  // packing's inclined contacts about a third of it (the servo measures the bed's own from there).
+  if (s.contact_model == ContactModel::LinearSpringDashpot)
+    return 0.3 * s.normal_stiffness * area / (s.size_scale * s.sizes.percentile(0.5) * depth);
   // Hertzian packings: K = 0.2 (E^2 sigma)^(1/3) A / H (glass beads at 200 kPa: about 200 MPa x A / H).
   const double bulk = 0.2 * std::cbrt(s.grain.youngs_modulus * s.grain.youngs_modulus * stress);
   return bulk * area / depth;

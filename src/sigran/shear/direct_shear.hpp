@@ -39,6 +39,10 @@ struct DirectShearSpec {
   double sliding_friction = 0.2, wall_friction = 0.3;
   double rolling_friction = 5e-6;  // m
   double damping_ratio = 1.0;
+  // The contact model of both pairs (contact/contact_model.hpp); the linear model's stiffnesses (N/m):
+  // grain-grain, and grain-wall (0: the grains'); tangential 0: 2/7 of the normal one.
+  ContactModel contact_model = ContactModel::HertzMindlin;
+  double normal_stiffness = 0.0, tangential_stiffness = 0.0, wall_normal_stiffness = 0.0;
   // How the contact damping is integrated (Simulation::DampingIntegration, docs/physics.md).
   Simulation::DampingIntegration damping_integration = Simulation::DampingIntegration::Implicit;
 

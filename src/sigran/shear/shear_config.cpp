@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include "sigran/contact/contact_model.hpp"
+
 namespace sigran {
 
 namespace {
@@ -27,8 +29,10 @@ constexpr std::string_view kTestKeys[] = {"kind",    "description", "normal_stre
 constexpr std::string_view kBoxKeys[] = {"length", "width", "lower_height", "periodic_width",
                                          "wall_thickness"};
 constexpr std::string_view kMaterialKeys[] = {"youngs_modulus", "shear_modulus", "poisson_ratio", "density"};
-constexpr std::string_view kContactKeys[] = {"sliding_friction", "wall_friction", "rolling_friction",
-                                             "damping_ratio", "damping_integration"};
+constexpr std::string_view kContactKeys[] = {
+    "sliding_friction", "wall_friction",        "rolling_friction",
+    "damping_ratio",    "damping_integration",  "model",
+    "normal_stiffness", "tangential_stiffness", "wall_normal_stiffness"};
 constexpr std::string_view kSampleKeys[] = {"sizes",
                                             "size_scale",
                                             "count",
@@ -194,6 +198,25 @@ void read_contact(const TableReader& t, DirectShearSpec& s) {
     s.damping_integration = Simulation::DampingIntegration::Explicit;
   else
     t.fail("damping_integration", "must be \"implicit\" or \"explicit\", got \"" + scheme + "\"");
+  const auto model = t.get<std::string>("model", std::string(contact_model(s.contact_model).name));
+  const ContactModelEntry* entry = find_contact_model(model);
+  if (!entry) t.fail("model", "must be " + contact_model_names() + ", got \"" + model + "\"");
+  s.contact_model = entry->id;
+  if (s.contact_model == ContactModel::LinearSpringDashpot) {
+    s.normal_stiffness = t.get<double>("normal_stiffness");
+    t.require("normal_stiffness", std::isfinite(s.normal_stiffness) && s.normal_stiffness > 0.0,
+              "must be positive (N/m)");
+    non_negative(t, "tangential_stiffness", s.tangential_stiffness,
+                 "must not be negative (N/m; 0: 2/7 of normal)");
+    non_negative(t, "wall_normal_stiffness", s.wall_normal_stiffness,
+                 "must not be negative (N/m; 0: normal_stiffness)");
+    t.require("damping_ratio", s.damping_ratio < 1.0,
+              "must be below 1 with the linear model (its no-tension dashpot is overdamped from 1)");
+  } else {
+    for (const char* key : {"normal_stiffness", "tangential_stiffness", "wall_normal_stiffness"})
+      if (t.has(key))
+        t.fail(key, "only used with model = \"linear\" (Hertz-Mindlin's stiffness comes from [grain])");
+  }
 }
 
 void read_sizes(const TableReader& t, DirectShearSpec& s) {
@@ -370,6 +393,9 @@ void check_consistency(const TableReader& box, const TableReader& sample, const 
     sample.require("height", s.sample_height > s.lower_height,
                    "must exceed box.lower_height (" + num(s.lower_height) +
                        " m): the sample must reach above the shear plane");
+  if (s.contact_model == ContactModel::LinearSpringDashpot && s.deposition_youngs_modulus > 0.0)
+    sample.fail("deposition_youngs_modulus",
+                "the soft pour softens Hertz-Mindlin grains; linear contacts keep contact.normal_stiffness");
   if (s.deposition_youngs_modulus > 0.0)
     sample.require("deposition_youngs_modulus", s.deposition_youngs_modulus <= s.grain.youngs_modulus,
                    "must not exceed grain.youngs_modulus (" + num(s.grain.youngs_modulus) +
