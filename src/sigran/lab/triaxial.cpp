@@ -15,7 +15,7 @@
 #include "sigran/io/atomic_file.hpp"
 #include "sigran/io/progress.hpp"
 #include "sigran/io/python_script.hpp"
-#include "sigran/lab/stage_driver.hpp"
+#include "sigran/stage/stage_driver.hpp"
 
 namespace sigran {
 

@@ -21,6 +21,7 @@
 #include "sigran/measure/packing.hpp"
 #include "sigran/prepare/settle.hpp"
 #include "sigran/solver/guards.hpp"
+#include "sigran/stage/stage_driver.hpp"
 
 namespace sigran {
 
@@ -561,28 +562,6 @@ void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
   if (st.stage < 0 || st.stage > 1 || st.platen_index >= sim.walls.size()) in.fail("inconsistent test state");
 }
 
-// Writes a checkpoint every interval of wall-clock time, and on a stop request (then throws Interrupted).
-class Checkpointer {
- public:
-  explicit Checkpointer(const TestCheckpoint* c) : c_(c), last_(std::chrono::steady_clock::now()) {}
-  void poll(const Simulation& sim, const TestState& st, const GuardLimits& limits) {
-    if (c_ == nullptr) return;
-    const bool stop = c_->stop_requested && c_->stop_requested();
-    const auto now = std::chrono::steady_clock::now();
-    if (!stop && std::chrono::duration<double>(now - last_).count() < c_->interval_seconds) return;
-    enforce_guards(sim, limits);  // a checkpoint only of a state the guards passed
-    write_checkpoint(c_->file, save_test(sim, st));
-    last_ = now;
-    if (stop)
-      throw Interrupted("interrupted at t = " + std::to_string(sim.time()) + " s (step " +
-                        std::to_string(sim.step_count()) + "); checkpoint " + c_->file.string());
-  }
-
- private:
-  const TestCheckpoint* c_;
-  std::chrono::steady_clock::time_point last_;
-};
-
 ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec& s, const StageProgress& progress,
                           const TestCheckpoint* checkpoint) {
   const DirectShearPlan pl = plan(s);
@@ -590,24 +569,24 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
   ShearReport& out = st.out;
   const double normal_stress = out.normal_stress;
   const std::size_t platen_index = st.platen_index;
-  Checkpointer ck(checkpoint);
   // Guards (solver/guards.hpp) every 100 steps: a blow-up stops the test with its cause, before a
-  // checkpoint could record it, so the last checkpoint is a good one.
-  auto stage_guards = [&] {
+  // checkpoint could record it, so the last checkpoint is a good one. Each stage's speed limit is kept
+  // in the test state, so that a resumed test judges by the uninterrupted one's.
+  GuardLimits guard_limits;
+  auto stage_guards = [&](const Simulation&) {
     GuardLimits g;
     if (st.guard_speed <= 0.0) st.guard_speed = resolve_guard_limits(sim, g).max_speed;
     g.max_speed = st.guard_speed;
+    guard_limits = g;
     return g;
   };
-  GuardLimits guard_limits = stage_guards();
 
   // Consolidation: the mean stress over a window of 2000 steps within the tolerance, twice in a row
   // (the second window after the friction is restored to its shearing value). Checkpoints fall between
   // windows.
   const std::uint64_t window = kConsolidationWindowSteps;
   const double max_time = kConsolidationMaxTime;
-  while (st.stage == 0) {
-    ck.poll(sim, st, guard_limits);
+  auto consolidation_window = [&](Simulation&, std::uint64_t) {
     double sum = 0.0, lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
     // Between steps only the platen's force is read (Simulation::run_while); the guards between runs.
     for (std::uint64_t k = 0; k < window;) {
@@ -681,13 +660,14 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
       out.d50 = pl.d50;
       st.guard_speed = 0.0;  // fixed again now that the lower half moves: its speed counts
     }
-  }
-  guard_limits = stage_guards();
+    return st.stage == 1;
+  };
 
   // Shearing; a checkpoint may fall before any step.
   const double frame_step = frame_interval(s);
-  const auto wall_start = std::chrono::steady_clock::now();
-  const double wall_before = out.shear_wall_seconds;
+  auto wall_start = std::chrono::steady_clock::now();
+  double wall_before = out.shear_wall_seconds;
+  bool shearing_started = false;  // in this process
   // Every state from the first on is booked once (the platen's stress error), here or between steps.
   auto book_stress_error = [&](const std::vector<Wall>& walls, double d) {
     const double stress_error =
@@ -702,11 +682,21 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
     return d >= s.shear_displacement || last_step() || d >= st.next_record - 1e-15 ||
            (s.micro && d >= st.next_frame - 1e-15);
   };
-  // Here the state is complete and not yet booked (a checkpoint's state, too).
-  while (true) {
+  // Wall-clock time so far, so that a checkpoint carries it across a resume.
+  auto clock_shearing = [&] {
+    out.shear_wall_seconds =
+        wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  };
+  // One call: from a state that is complete and not yet booked (a checkpoint's state, too) to the next
+  // state that is read or guarded; true at the end of the test.
+  auto shear_span = [&](Simulation&, std::uint64_t) {
+    if (!shearing_started) {
+      wall_start = std::chrono::steady_clock::now();
+      wall_before = out.shear_wall_seconds;
+      shearing_started = true;
+    }
     const double d = sim.walls[0].center.x - st.x0;
     const bool finishing = d >= s.shear_displacement || last_step();
-    ck.poll(sim, st, guard_limits);
     book_stress_error(sim.walls, d);
     const bool recording = d >= st.next_record - 1e-15 || finishing;
     if (recording) {
@@ -775,10 +765,10 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
       const bool step_limit = s.max_shear_steps > 0 && shear_steps >= s.max_shear_steps;
       report(progress, "shearing", step_limit ? 1.0 : d / s.shear_displacement, sim);
       out.shear_steps = shear_steps;
-      if (d >= s.shear_displacement || constant_volume) break;
-      if (step_limit) {
-        out.truncated = true;
-        break;
+      if (d >= s.shear_displacement || constant_volume || step_limit) {
+        out.truncated = step_limit && !(d >= s.shear_displacement || constant_volume);
+        clock_shearing();
+        return true;
       }
     }
     // On to the next state that is read or guarded; the states between are booked as they pass.
@@ -789,12 +779,28 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
       book_stress_error(v.walls, dv);
       return true;
     });
-    if (sim.step_count() % interval == 0) enforce_guards(sim, guard_limits);
-    // Wall-clock time so far, so that a checkpoint carries it across a resume.
-    out.shear_wall_seconds = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    clock_shearing();
+    return false;
+  };
+
+  // The two stages on the stage driver, which checks the guards and writes the checkpoints between
+  // their calls; the test keeps its own checkpoint layout (save_test: the whole test state).
+  Stages stages;
+  stages.push_back(std::make_unique<FunctionStage>("consolidation", consolidation_window, stage_guards));
+  stages.push_back(std::make_unique<FunctionStage>("shearing", shear_span, stage_guards));
+  std::size_t next = static_cast<std::size_t>(st.stage);
+  StageRun run;
+  if (checkpoint) {
+    run.checkpoint = checkpoint->file;
+    run.checkpoint_interval_s = checkpoint->interval_seconds;
+    run.stop_requested = checkpoint->stop_requested;
   }
+  run.save = [&](const Simulation& now, std::size_t stage) {
+    st.stage = static_cast<int>(stage);
+    return save_test(now, st);
+  };
+  run_stages(sim, stages, next, run);
   out.mean_stress_error = st.error_sum / static_cast<double>(st.error_count);
-  out.shear_wall_seconds = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return std::move(out);
 }
 

@@ -1,11 +1,10 @@
 // The stage driver (stage_driver.hpp): guards, checkpoints and progress between a test's stages.
-#include "sigran/lab/stage_driver.hpp"
+#include "sigran/stage/stage_driver.hpp"
 
 #include <chrono>
 #include <string>
 
 #include "sigran/io/checkpoint.hpp"
-#include "sigran/solver/guards.hpp"
 
 namespace sigran {
 
@@ -25,19 +24,25 @@ std::string save_state(const Simulation& sim, const Stages& stages, std::size_t 
 }  // namespace
 
 void run_stages(Simulation& sim, Stages& stages, std::size_t& next, const StageRun& run) {
-  GuardLimits limits = resolve_guard_limits(sim, GuardLimits{});
   auto last_checkpoint = std::chrono::steady_clock::now();
+  std::size_t limits_of = stages.size();  // the stage `limits` were asked of
+  GuardLimits limits;
   while (next < stages.size()) {
     Stage& stage = *stages[next];
+    if (limits_of != next) {
+      limits = stage.guard_limits(sim);
+      limits_of = next;
+    }
     const bool done = stage.run(sim, limits.interval);
     enforce_guards(sim, limits);  // a checkpoint only of a state the guards passed
     if (run.progress) run.progress(stage.name(), done ? 1.0 : stage.fraction(), stage.detail(), sim);
     if (done) ++next;
-    if (run.checkpoint.empty()) continue;
+    // Done: the caller writes the results; a checkpoint of a finished test would resume past its end.
+    if (run.checkpoint.empty() || next == stages.size()) continue;
     const bool stop = run.stop_requested && run.stop_requested();
     const auto now = std::chrono::steady_clock::now();
     if (!stop && std::chrono::duration<double>(now - last_checkpoint).count() < run.checkpoint_interval_s) continue;
-    write_checkpoint(run.checkpoint, save_state(sim, stages, next, run.tag));
+    write_checkpoint(run.checkpoint, run.save ? run.save(sim, next) : save_state(sim, stages, next, run.tag));
     last_checkpoint = now;
     if (stop)
       throw Interrupted("interrupted at t = " + std::to_string(sim.time()) + " s (step " +
