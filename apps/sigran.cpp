@@ -65,62 +65,6 @@ int threads_in_use() {
 #endif
 }
 
-int run(const std::string& file, std::vector<std::string> overrides, const std::string& out_dir, bool force,
-        int threads, bool quiet) {
-  if (!out_dir.empty()) overrides.push_back("output.directory=" + toml_string(out_dir));
-  if (threads >= 0) overrides.push_back("simulation.threads=" + std::to_string(threads));
-
-  sigran::Scenario sc;
-  try {
-    sc = sigran::load_scenario(file, overrides);
-  } catch (const sigran::ConfigError& e) {
-    error_line(e.what());
-    return 2;
-  }
-  std::unique_ptr<sigran::RunOutput> output;
-  try {
-    output = std::make_unique<sigran::RunOutput>(sc, force);
-  } catch (const sigran::ConfigError& e) {
-    error_line(e.what());
-    return 2;
-  }
-
-  const sigran::Simulation& sim = sc.simulation;
-  const std::uint64_t steps = sigran::steps_for(sc.duration, sim.time_step);
-  const int n_threads = threads_in_use();
-  const double particle_steps = static_cast<double>(steps) * static_cast<double>(sim.particles.size());
-  if (!quiet)
-    fmt::print(
-        stderr,
-        "sigran: {}: {} particles, {} walls, dt = {:.3g} s ({:.2f} of the critical step {:.3g} s), {} steps; "
-        "estimated {} on {} thread{} (assuming {:.0e} particle-steps/s per thread) -> {}\n",
-        sc.name, sim.particles.size(), sim.walls.size(), sim.time_step,
-        sim.critical_time_step() > 0.0 ? sim.time_step / sim.critical_time_step() : 0.0,
-        sim.critical_time_step(), steps,
-        sigran::format_duration(particle_steps / (assumed_particle_steps_per_thread * n_threads)), n_threads,
-        n_threads == 1 ? "" : "s", assumed_particle_steps_per_thread, output->directory().string());
-
-  try {
-    sigran::Progress progress(steps, sim.time_step, sim.particles.size());
-    const sigran::RunStats stats = sigran::run_scenario(sc, *output, quiet ? nullptr : &progress);
-    if (!quiet) {
-      const sigran::EnergyReport e = sc.simulation.energy_report();
-      fmt::print(
-          stderr,
-          "sigran: done: {} steps in {} ({:.3g} particle-steps/s on {} thread{}); energy closure {:.2e} J "
-          "({:.2e} relative); results in {}\n",
-          stats.steps, sigran::format_duration(stats.wall_seconds), stats.particle_steps_per_second,
-          stats.threads, stats.threads == 1 ? "" : "s", e.closure_error(), e.relative_closure_error(),
-          output->directory().string());
-    }
-  } catch (const std::exception& e) {
-    std::fputc('\n', stderr);
-    error_line(e.what());
-    return 1;
-  }
-  return 0;
-}
-
 // SIGINT / SIGTERM during a series: the step in progress finishes, a checkpoint is written, the run
 // stops with a message saying how to resume (exit 128 + the signal, as a shell reports it).
 // Lock-free atomic: the signal may land on an OpenMP worker while the main thread polls. The handler
@@ -167,6 +111,84 @@ int run_command(Body&& body, const std::string& continue_with, bool progress_ope
     error_line(e.what());
     return 1;
   }
+}
+
+// `sigran run FILE`, or (resume_dir) the continuation of an interrupted run from its checkpoint.
+int run(const std::string& file, std::vector<std::string> overrides, const std::string& out_dir, bool force,
+        int threads, bool quiet, double checkpoint_minutes = 10.0, const std::string& resume_dir = "") {
+  const bool resume = !resume_dir.empty();
+  if (resume) overrides = {"output.directory=" + toml_string(resume_dir)};
+  if (!out_dir.empty()) overrides.push_back("output.directory=" + toml_string(out_dir));
+  if (threads >= 0) overrides.push_back("simulation.threads=" + std::to_string(threads));
+
+  sigran::Scenario sc;
+  try {
+    sc = sigran::load_scenario(file, overrides);
+  } catch (const sigran::ConfigError& e) {
+    error_line(e.what());
+    return 2;
+  }
+  sigran::RunResumePoint at;
+  std::unique_ptr<sigran::RunOutput> output;
+  try {
+    if (resume) {
+      if (!std::filesystem::exists(sigran::run_checkpoint_file(resume_dir))) {
+        error_line(resume_dir + ": no checkpoint of an interrupted run (" +
+                   sigran::run_checkpoint_file(resume_dir).string() + "): nothing to resume");
+        return 2;
+      }
+      at = sigran::read_run_checkpoint(resume_dir, sc.simulation);
+      output = std::make_unique<sigran::RunOutput>(sc, at);
+    } else {
+      output = std::make_unique<sigran::RunOutput>(sc, force);
+    }
+  } catch (const sigran::ConfigError& e) {
+    error_line(e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    error_line(e.what());
+    return 1;
+  }
+
+  const sigran::Simulation& sim = sc.simulation;
+  const std::uint64_t steps = sigran::steps_for(sc.duration, sim.time_step);
+  const int n_threads = threads_in_use();
+  const double particle_steps =
+      static_cast<double>(steps - at.steps_done) * static_cast<double>(sim.particles.size());
+  if (!quiet)
+    fmt::print(stderr,
+               "sigran: {}: {} particles, {} walls, dt = {:.3g} s ({:.2f} of the critical step {:.3g} s), {} "
+               "steps{}; "
+               "estimated {} on {} thread{} (assuming {:.0e} particle-steps/s per thread) -> {}\n",
+               sc.name, sim.particles.size(), sim.walls.size(), sim.time_step,
+               sim.critical_time_step() > 0.0 ? sim.time_step / sim.critical_time_step() : 0.0,
+               sim.critical_time_step(), steps, resume ? fmt::format(", resumed at {}", at.steps_done) : "",
+               sigran::format_duration(particle_steps / (assumed_particle_steps_per_thread * n_threads)),
+               n_threads, n_threads == 1 ? "" : "s", assumed_particle_steps_per_thread,
+               output->directory().string());
+
+  sigran::RunCheckpoint checkpoint;
+  checkpoint.interval_s = 60.0 * checkpoint_minutes;
+  checkpoint.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
+  stop_on_signals();
+  return run_command(
+      [&] {
+        sigran::Progress progress(steps, sim.time_step, sim.particles.size());
+        const sigran::RunStats stats = sigran::run_scenario(sc, *output, quiet ? nullptr : &progress,
+                                                            &checkpoint, resume ? &at : nullptr);
+        if (!quiet) {
+          const sigran::EnergyReport e = sc.simulation.energy_report();
+          fmt::print(
+              stderr,
+              "sigran: done: {} steps in {} ({:.3g} particle-steps/s on {} thread{}); energy closure {:.2e} "
+              "J ({:.2e} relative); results in {}\n",
+              stats.steps, sigran::format_duration(stats.wall_seconds), stats.particle_steps_per_second,
+              stats.threads, stats.threads == 1 ? "" : "s", e.closure_error(), e.relative_closure_error(),
+              output->directory().string());
+        }
+        return 0;
+      },
+      "sigran resume " + output->directory().string(), !quiet);
 }
 
 // The plotting script ships beside the program's source tree: <repo>/scripts, the binary in <repo>/build/*.
@@ -500,6 +522,8 @@ int main(int argc, char** argv) {
   shear_cmd->alias("test");
   bool dry_run = false;
   double checkpoint_minutes = 10.0;
+  run_cmd->add_option("--checkpoint-minutes", checkpoint_minutes, "wall-clock minutes between checkpoints")
+      ->check(CLI::PositiveNumber);
   shear_cmd->add_option("FILE", file, "direct shear configuration (TOML; see examples/README.md)")
       ->required();
   shear_cmd->add_option("--set", sets, "override a key: key.path=value, value in TOML (repeatable)")
@@ -605,7 +629,7 @@ int main(int argc, char** argv) {
   // allocation that fails while a request is assembled, a file-system error), so that no exception
   // reaches std::terminate.
   try {
-    if (*run_cmd) return run(file, sets, out_dir, force, threads, quiet);
+    if (*run_cmd) return run(file, sets, out_dir, force, threads, quiet, checkpoint_minutes);
     if (*shear_cmd) {
       if (replicates > 0) sets.push_back("test.replicates=" + std::to_string(replicates));
       if (jobs >= 0) sets.push_back("test.jobs=" + std::to_string(jobs));
@@ -621,6 +645,9 @@ int main(int argc, char** argv) {
       if (std::filesystem::exists(study_file))
         return study(study_file.string(), resume_dir, false, threads, -1, quiet, false, argv[0], true,
                      checkpoint_minutes);
+      const std::filesystem::path scenario = std::filesystem::path(resume_dir) / "scenario.toml";
+      if (std::filesystem::exists(scenario))
+        return run(scenario.string(), {}, "", false, threads, quiet, checkpoint_minutes, resume_dir);
       const std::filesystem::path config = std::filesystem::path(resume_dir) / "config.toml";
       if (!std::filesystem::exists(config)) {
         error_line(config.string() + ": missing: " + resume_dir +

@@ -182,6 +182,17 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_triaxial.py $<TARGET_FILE:sigran_cli>
                    ${PROJECT_SOURCE_DIR}/examples/triaxial_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/triaxial)
   set_tests_properties(cli.triaxial_cell_and_resume PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+  # `sigran run` stopped by SIGTERM and resumed to the same bytes (cli/check_run_resume.py): a servo bed,
+  # and two tracked spheres (their trajectory file).
+  add_test(NAME cli.run_stop_and_resume.servo_platen
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_run_resume.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples/servo_platen.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/run_resume_servo)
+  add_test(NAME cli.run_stop_and_resume.two_sphere_trajectory
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_run_resume.py $<TARGET_FILE:sigran_cli>
+                   ${PROJECT_SOURCE_DIR}/examples/two_sphere_impact.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/run_resume_spheres
+                   --set simulation.duration=0.07 --set output.trajectory_interval=1e-5 --set output.interval=1e-4)
+  set_tests_properties(cli.run_stop_and_resume.servo_platen cli.run_stop_and_resume.two_sphere_trajectory
+                       PROPERTIES TIMEOUT 600 ENVIRONMENT "OMP_NUM_THREADS=1")
   # A direct shear test with the linear spring-dashpot contacts: held, sheared, its books closed.
   add_test(NAME cli.shear_linear_contacts
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_linear_shear.py $<TARGET_FILE:sigran_cli>

@@ -9,7 +9,10 @@
 #include <system_error>
 #include <utility>
 
+#include "sigran/io/binary_io.hpp"
+#include "sigran/io/checkpoint.hpp"
 #include "sigran/solver/guards.hpp"
+#include "sigran/stage/stage_driver.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -84,6 +87,36 @@ RunOutput::RunOutput(const Scenario& sc, bool force) : dir_(sc.output.directory)
   }
   // Sized once for the widest row, so the hot loop never grows it.
   row_.reserve(256 + 128 * sim.walls.size() + 256 * tracked_.size());
+}
+
+RunOutput::RunOutput(const Scenario& sc, const RunResumePoint& at) : dir_(sc.output.directory) {
+  series_ = reopen("series.csv", at.series_bytes);
+  tracked_ = sc.output.track_index;
+  tracked_names_ = sc.output.track;
+  if (!tracked_.empty()) trajectory_ = reopen("trajectory.csv", at.trajectory_bytes);
+  row_.reserve(256 + 128 * sc.simulation.walls.size() + 256 * tracked_.size());
+}
+
+RunOutput::File RunOutput::reopen(const std::string& name, std::uint64_t bytes) {
+  File f;
+  f.final = dir_ / name;
+  f.part = dir_ / (name + ".part");
+  std::error_code ec;
+  const auto size = fs::file_size(f.part, ec);
+  if (ec || size < bytes)
+    throw std::runtime_error("cannot resume: '" + f.part.string() +
+                             "' is missing or shorter than at its checkpoint");
+  fs::resize_file(f.part, bytes);
+  f.handle = std::fopen(f.part.c_str(), "a");
+  if (!f.handle) throw std::runtime_error("cannot write '" + f.part.string() + "': " + std::strerror(errno));
+  return f;
+}
+
+std::uint64_t RunOutput::series_bytes() const {
+  return series_.handle ? static_cast<std::uint64_t>(std::ftell(series_.handle)) : 0;
+}
+std::uint64_t RunOutput::trajectory_bytes() const {
+  return trajectory_.handle ? static_cast<std::uint64_t>(std::ftell(trajectory_.handle)) : 0;
 }
 
 RunOutput::~RunOutput() {
@@ -210,7 +243,37 @@ void RunOutput::finish(const Scenario& sc, const RunStats& stats) {
   complete(trajectory_);
 }
 
-RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress) {
+namespace {
+// "SIGRANR1": a scenario run's checkpoint.
+constexpr std::uint64_t kRunTag = 0x53494752414e5231ull;
+}  // namespace
+
+std::filesystem::path run_checkpoint_file(const std::filesystem::path& directory) {
+  return directory / "checkpoint" / "run.ckpt";
+}
+
+RunResumePoint read_run_checkpoint(const std::filesystem::path& directory, Simulation& sim) {
+  const fs::path file = run_checkpoint_file(directory);
+  const std::string payload = read_checkpoint(file);
+  BinaryReader in(payload, "checkpoint " + file.string());
+  if (in.get<std::uint64_t>() != kRunTag)
+    in.fail("not the checkpoint of a scenario run (or of another version)");
+  sim.load(in);
+  RunResumePoint at;
+  in.get(at.first_step);
+  in.get(at.steps_done);
+  in.get(at.guard_speed);
+  in.get(at.series_bytes);
+  in.get(at.trajectory_bytes);
+  in.get(at.wall_seconds);
+  if (in.get<std::uint64_t>() != kRunTag || !in.at_end())
+    in.fail("the run's state does not end where it should");
+  if (sim.step_count() != at.first_step + at.steps_done) in.fail("inconsistent step counts");
+  return at;
+}
+
+RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress, const RunCheckpoint* checkpoint,
+                      const RunResumePoint* resume) {
   Simulation& sim = sc.simulation;
   const double dt = sim.time_step;
   const std::uint64_t total = steps_for(sc.duration, dt);
@@ -220,10 +283,12 @@ RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress) {
   };
   const std::uint64_t series_every = every(sc.output.interval);
   const std::uint64_t trajectory_every = every(sc.output.trajectory_interval);
-  const std::uint64_t first = sim.step_count();
+  const std::uint64_t first = resume ? resume->first_step : sim.step_count();
   // Guards (solver/guards.hpp), checked every `interval` steps and before every series row, so that no
   // row the guards would refuse is written; a trip throws GuardError and leaves the flushed .part files.
-  const GuardLimits guard = resolve_guard_limits(sim, GuardLimits{});
+  // A resumed run judges by the speed limit of the uninterrupted one.
+  GuardLimits guard = resolve_guard_limits(sim, GuardLimits{});
+  if (resume) guard.max_speed = resume->guard_speed;
   auto check = [&] {
     if (std::optional<GuardTrip> trip = check_guards(sim, guard)) {
       out.flush();
@@ -231,29 +296,35 @@ RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress) {
     }
   };
 
-  check();
-  out.write_series(sim);
-  out.write_trajectory(sim);
+  std::uint64_t s = resume ? resume->steps_done : 0;
+  const double wall_before = resume ? resume->wall_seconds : 0.0;
+  if (!resume) {
+    check();
+    out.write_series(sim);
+    out.write_trajectory(sim);
+  }
   const auto start = Progress::Clock::now();
   auto last_flush = start;
   if (progress) progress->start(start);
   // Progress about every Progress::check_every steps; flushing about once a second lets a long run be
   // watched without a syscall per row.
-  auto report_progress = [&](std::uint64_t s) {
-    if (s % Progress::check_every != 0) return;
+  auto report_progress = [&](std::uint64_t step) {
+    if (step % Progress::check_every != 0) return;
     const auto now = Progress::Clock::now();
-    if (progress) progress->update(s, now);
+    if (progress) progress->update(step, now);
     if (now - last_flush > std::chrono::seconds(1)) {
       out.flush();
       last_flush = now;
     }
   };
   // The steps whose state is read: guards, series rows, trajectory rows, the last.
-  auto state_read = [&](std::uint64_t s) {
-    return s % guard.interval == 0 || s % series_every == 0 || s % trajectory_every == 0 || s == total;
+  auto state_read = [&](std::uint64_t step) {
+    return step % guard.interval == 0 || step % series_every == 0 || step % trajectory_every == 0 ||
+           step == total;
   };
-  for (std::uint64_t s = 0; s < total;) {
-    // The steps between run without their closing half kick (Simulation::run_while).
+  // One call: the steps to the next state that is read (without their closing half kick in between:
+  // Simulation::run_while), then its rows.
+  auto span = [&](Simulation&, std::uint64_t) {
     s += sim.run_while(total - s, [&](const Simulation::StepView& v) {
       const std::uint64_t now_step = v.step - first;
       if (state_read(now_step)) return false;
@@ -264,11 +335,40 @@ RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress) {
     if (s % series_every == 0 || s == total) out.write_series(sim);
     if (s % trajectory_every == 0 || s == total) out.write_trajectory(sim);
     report_progress(s);
+    return s >= total;
+  };
+  // One stage on the stage driver; its checkpoint: the simulation, the counters and the files' lengths.
+  Stages stages;
+  stages.push_back(std::make_unique<FunctionStage>("run", span, [&](const Simulation&) { return guard; }));
+  std::size_t next = s >= total ? 1 : 0;
+  StageRun run;
+  run.check_guards = false;  // the span checks them itself, flushing the rows first
+  if (checkpoint) {
+    run.checkpoint = run_checkpoint_file(out.directory());
+    fs::create_directories(run.checkpoint.parent_path());
+    run.checkpoint_interval_s = checkpoint->interval_s;
+    run.stop_requested = checkpoint->stop_requested;
+    run.save = [&](const Simulation& now, std::size_t) {
+      check();  // a checkpoint only of a state the guards passed
+      out.flush();
+      BinaryWriter w;
+      w.put(kRunTag);
+      now.save(w);
+      w.put(first);
+      w.put(s);
+      w.put(guard.max_speed);
+      w.put(out.series_bytes());
+      w.put(out.trajectory_bytes());
+      w.put(wall_before + std::chrono::duration<double>(Progress::Clock::now() - start).count());
+      w.put(kRunTag);
+      return w.take();
+    };
   }
+  run_stages(sim, stages, next, run);
   const auto end = Progress::Clock::now();
   RunStats stats;
   stats.steps = sim.step_count() - first;
-  stats.wall_seconds = std::chrono::duration<double>(end - start).count();
+  stats.wall_seconds = wall_before + std::chrono::duration<double>(end - start).count();
   stats.particle_steps_per_second =
       stats.wall_seconds > 0.0
           ? static_cast<double>(stats.steps) * static_cast<double>(sim.particles.size()) / stats.wall_seconds
@@ -276,6 +376,11 @@ RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress) {
   stats.threads = thread_count();
   if (progress) progress->finish(total, end);
   out.finish(sc, stats);
+  if (checkpoint) {
+    std::error_code ec;
+    fs::remove_all(run_checkpoint_file(out.directory()).parent_path(),
+                   ec);  // complete: the files are the results
+  }
   return stats;
 }
 

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -28,11 +29,31 @@ struct RunStats {
   int threads = 1;
 };
 
+// Where an interrupted run stands (its checkpoint, read by read_run_checkpoint): what the resumed run
+// needs besides the simulation.
+struct RunResumePoint {
+  std::uint64_t first_step = 0;                          // the simulation's step count when the run started
+  std::uint64_t steps_done = 0;                          // of this run
+  double guard_speed = 0.0;                              // m/s: the guards' speed limit of the run
+  std::uint64_t series_bytes = 0, trajectory_bytes = 0;  // of the .part files at the checkpoint
+  double wall_seconds = 0.0;                             // of the step loop before the stop
+};
+
+// Checkpoints of a run: checkpoint/run.ckpt in its directory, every interval_s of wall-clock time and
+// when stop_requested() returns true (then Interrupted is thrown); a resume continues to the same bytes.
+struct RunCheckpoint {
+  double interval_s = 600.0;
+  std::function<bool()> stop_requested;
+};
+
 class RunOutput {
  public:
   // Creates the directory and writes scenario.toml. Refuses (ConfigError) a directory that exists and
   // is not empty unless `force`, so that earlier results are never overwritten by accident.
   RunOutput(const Scenario& sc, bool force);
+  // Reopens the .part files of an interrupted run in sc.output.directory, cut back to the checkpoint's
+  // lengths (rows written after it are written again).
+  RunOutput(const Scenario& sc, const RunResumePoint& at);
   ~RunOutput();
   RunOutput(const RunOutput&) = delete;
   RunOutput& operator=(const RunOutput&) = delete;
@@ -40,6 +61,8 @@ class RunOutput {
   void write_series(const Simulation& sim);
   void write_trajectory(const Simulation& sim);
   void flush();
+  std::uint64_t series_bytes() const;  // written so far (after flush())
+  std::uint64_t trajectory_bytes() const;
   // Writes final_particles.csv and summary.json and gives every file its final name.
   void finish(const Scenario& sc, const RunStats& stats);
 
@@ -51,6 +74,7 @@ class RunOutput {
     std::filesystem::path part, final;
   };
   File open(const std::string& name);
+  File reopen(const std::string& name, std::uint64_t bytes);
   void write(File& f);  // writes and clears row_
   void complete(File& f);
 
@@ -61,7 +85,15 @@ class RunOutput {
   fmt::memory_buffer row_;                    // reused: writing a row allocates nothing once warm
 };
 
-// Runs the scenario to its duration, writing rows as it goes; `progress` may be null (quiet).
-RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress);
+// Runs the scenario to its duration, writing rows as it goes; `progress` may be null (quiet). With a
+// checkpoint, on the stage driver (stage/stage_driver.hpp); with `resume`, from that point (the
+// simulation already read from the checkpoint).
+RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress,
+                      const RunCheckpoint* checkpoint = nullptr, const RunResumePoint* resume = nullptr);
+
+// The checkpoint of an interrupted run in `directory`: reads the simulation into `sim`. Throws
+// std::runtime_error naming the file when it is missing or not a run's checkpoint.
+RunResumePoint read_run_checkpoint(const std::filesystem::path& directory, Simulation& sim);
+std::filesystem::path run_checkpoint_file(const std::filesystem::path& directory);
 
 }  // namespace sigran

@@ -34,7 +34,7 @@ void run_stages(Simulation& sim, Stages& stages, std::size_t& next, const StageR
       limits_of = next;
     }
     const bool done = stage.run(sim, limits.interval);
-    enforce_guards(sim, limits);  // a checkpoint only of a state the guards passed
+    if (run.check_guards) enforce_guards(sim, limits);  // a checkpoint only of a state the guards passed
     if (run.progress) run.progress(stage.name(), done ? 1.0 : stage.fraction(), stage.detail(), sim);
     if (done) ++next;
     // Done: the caller writes the results; a checkpoint of a finished test would resume past its end.

@@ -75,6 +75,8 @@ struct StageRun {
   // The checkpoint's payload, where a test keeps its own layout (the direct shear's); by default the
   // driver's: the tag, the simulation, `next` and every stage's save().
   std::function<std::string(const Simulation&, std::size_t next)> save;
+  // The guards after every call of a stage; false where the stages check them themselves.
+  bool check_guards = true;
 };
 
 // Runs stages[next..] to their end; `next` is advanced as each completes. The simulation must be
