@@ -137,7 +137,17 @@ int run(const std::string& file, std::vector<std::string> overrides, const std::
                    sigran::run_checkpoint_file(resume_dir).string() + "): nothing to resume");
         return 2;
       }
+      const std::size_t particles = sc.simulation.particles.size(), walls = sc.simulation.walls.size();
       at = sigran::read_run_checkpoint(resume_dir, sc.simulation);
+      if (sc.simulation.particles.size() != particles || sc.simulation.walls.size() != walls) {
+        error_line(fmt::format(
+            "{}: its scenario.toml ({} particles, {} walls) is not the scenario of its "
+            "checkpoint ({} particles, {} walls): the run directory was edited; rerun it",
+            resume_dir, particles, walls, sc.simulation.particles.size(), sc.simulation.walls.size()));
+        return 2;
+      }
+      sc.name = at.name;
+      sc.file = at.file;
       output = std::make_unique<sigran::RunOutput>(sc, at);
     } else {
       output = std::make_unique<sigran::RunOutput>(sc, force);

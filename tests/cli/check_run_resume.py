@@ -2,7 +2,8 @@
 """`sigran run` stopped and resumed: a scenario run uninterrupted, then the same run stopped with SIGTERM
 (expects exit 143, the "continue with: sigran resume DIR" line and checkpoint/run.ckpt), resumed with
 `sigran resume DIR`: series.csv, trajectory.csv and final_particles.csv must equal the uninterrupted
-run's byte for byte, and the checkpoint must be gone. A resume of a complete run is refused (exit 2).
+run's byte for byte, and the checkpoint must be gone. A resume of a complete run is refused (exit 2), and
+a fresh run forced (--force) into a stopped run's directory removes that run's checkpoint.
 
 Usage: check_run_resume.py SIGRAN SCENARIO WORKDIR [--set key=value ...]
 """
@@ -44,6 +45,12 @@ def main():
         fail(f"no resume hint:\n{err}")
     if not os.path.exists(os.path.join(stopped, "checkpoint", "run.ckpt")):
         fail("no checkpoint/run.ckpt after the stop")
+    # A fresh run forced into a stopped run's directory must not leave that run's checkpoint behind.
+    forced = os.path.join(work, "forced")
+    shutil.copytree(stopped, forced)
+    r = subprocess.run(base + ["--out", forced, "--force", "--quiet"], env=env, capture_output=True, text=True)
+    if r.returncode != 0 or os.path.exists(os.path.join(forced, "checkpoint")):
+        fail(f"a run forced into a stopped run's directory: exit {r.returncode}, its checkpoint left behind?\n{r.stderr}")
     r = subprocess.run([sigran, "resume", stopped, "--quiet"], env=env, capture_output=True, text=True)
     if r.returncode != 0:
         fail(f"resume: exit {r.returncode}\n{r.stderr}")

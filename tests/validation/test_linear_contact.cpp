@@ -153,6 +153,16 @@ TEST(LinearContact, AutomaticTimeStepFollowsItsCriticalStep) {
   const double lightest = sphere_mass(0.5 * kR, kRho);
   EXPECT_DOUBLE_EQ(sim.critical_time_step(), std::sqrt(lightest / kKn));
   EXPECT_DOUBLE_EQ(sim.time_step, 0.2 * std::sqrt(lightest / kKn));
+  // A tangential spring as stiff as the normal one (PFC users often set k_t = k_n): its mode, 3.5 k_t / m
+  // for a solid sphere, is then the faster one and sets the step.
+  Simulation stiff_tangent;
+  PairInput in = linear_pair();
+  in.tangential_stiffness = kKn;
+  set_up(stiff_tangent, in, 1);
+  stiff_tangent.particles.add({0, 0, 0.01}, {}, {}, kR, kRho, 0);
+  stiff_tangent.walls.push_back(floor_wall(1));
+  stiff_tangent.initialise();
+  EXPECT_DOUBLE_EQ(stiff_tangent.critical_time_step(), std::sqrt(sphere_mass(kR, kRho) / (3.5 * kKn)));
   // A fixed step above it is refused.
   Simulation too_coarse;
   set_up(too_coarse, linear_pair(), 1);

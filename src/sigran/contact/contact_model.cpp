@@ -63,7 +63,7 @@ constexpr std::array<ContactModelEntry, 2> kModels{{
        return linear::elastic_energy(p.normal_stiffness, overlap);
      },
      [](const PairParams& p, const Material&, double, double mass) {
-       return linear::critical_time_step(mass, p.normal_stiffness);
+       return linear::critical_time_step(mass, p.normal_stiffness, p.tangential_stiffness);
      }},
 }};
 

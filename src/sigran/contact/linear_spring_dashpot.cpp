@@ -1,12 +1,15 @@
 // The linear spring-dashpot model's closed forms (see linear_spring_dashpot.hpp).
 #include "sigran/contact/linear_spring_dashpot.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 namespace sigran::linear {
 
-double critical_time_step(double mass, double normal_stiffness) { return std::sqrt(mass / normal_stiffness); }
+double critical_time_step(double mass, double normal_stiffness, double tangential_stiffness) {
+  return std::sqrt(mass / std::max(normal_stiffness, 3.5 * tangential_stiffness));
+}
 
 double restitution_from_damping_ratio(double beta) {
   if (!(beta >= 0.0 && beta < 1.0))

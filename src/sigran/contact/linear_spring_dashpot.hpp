@@ -11,10 +11,11 @@ inline double elastic_energy(double normal_stiffness, double overlap) {
   return 0.5 * normal_stiffness * overlap * overlap;
 }
 
-// sqrt(m / k_n), s: the inverse angular frequency of a particle of mass m on one contact. 0.2 of it (the
-// default fraction) keeps omega dt below 2, the bound of kick-drift-kick, for up to about 25 contacts of
-// equal particles (omega^2 <= 4 z k_n / m for z contacts).
-double critical_time_step(double mass, double normal_stiffness);
+// sqrt(m / max(k_n, 3.5 k_t)), s: the inverse angular frequency of a particle of mass m on one contact,
+// of its normal mode (k_n / m) or its tangential one (k_t (1/m + R^2/I) = 3.5 k_t / m for a solid sphere;
+// equal at the default k_t = 2/7 k_n). 0.2 of it (the default fraction) keeps omega dt below 2, the bound
+// of kick-drift-kick, for up to about 25 contacts of equal particles (omega^2 <= 4 z k / m for z contacts).
+double critical_time_step(double mass, double normal_stiffness, double tangential_stiffness);
 
 // Restitution of a linear spring-dashpot contact whose total normal force may not pull (a no-tension
 // dashpot: the contact ends when k_n dn + c_n d(dn)/dt first returns to zero, before dn does). With

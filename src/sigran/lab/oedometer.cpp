@@ -251,6 +251,7 @@ OedometerResult run_oedometer(const OedometerRequest& req, std::ostream& log) {
     stages.push_back(std::make_unique<LoadStep>(spec, req.stresses[k], k > 0 ? req.stresses[k - 1] : 0.0, platen,
                                                 area, solids));
   std::size_t next = 0;
+  double guard_speed = 0.0;  // of a resumed stage
   StageRun driver;
   driver.checkpoint = checkpoints / "oedometer.ckpt";
   driver.checkpoint_interval_s = run.checkpoint_interval_s;
@@ -258,13 +259,13 @@ OedometerResult run_oedometer(const OedometerRequest& req, std::ostream& log) {
   driver.tag = kOedometerTag;
   driver.progress = std::ref(line);
   if (run.resume && fs::exists(driver.checkpoint)) {
-    load_stages(driver.checkpoint, kOedometerTag, sim, stages, next);
+    load_stages(driver.checkpoint, kOedometerTag, sim, stages, next, guard_speed);
     log << "oedometer: resuming from " << driver.checkpoint.string() << " at step " << next + 1 << " of "
         << stages.size() << '\n';
   }
   line.set_prefix("oedometer: ");
   try {
-    run_stages(sim, stages, next, driver);
+    run_stages(sim, stages, next, driver, guard_speed);
   } catch (const std::runtime_error&) {
     line.end();
     write_atomically(run.directory / "oedometer_windows.csv", {windows_csv(stages)});

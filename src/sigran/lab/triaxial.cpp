@@ -208,6 +208,8 @@ class CompressionStage final : public Stage {
     started_ = in.get<std::uint8_t>() != 0;
     for (double* x : {&h0_, &v0_, &start_time_}) in.get(*x);
     in.get(rows_);
+    if (started_ && (rows_.empty() || !(h0_ > 0.0) || !(v0_ > 0.0)))
+      in.fail("inconsistent triaxial compression");
   }
   const std::vector<TriaxialRow>& rows() const { return rows_; }
 
@@ -380,6 +382,7 @@ TriaxialResult run_triaxial(const TriaxialRequest& req, std::ostream& log) {
   // The platen at the shear velocity of the inertial number at sigma_3 (the direct shear's scaling).
   stages.push_back(std::make_unique<CompressionStage>(tx, cell, velocity));
   std::size_t next = 0;
+  double guard_speed = 0.0;  // of a resumed stage
   StageRun driver;
   driver.checkpoint = checkpoints / "triaxial.ckpt";
   driver.checkpoint_interval_s = run.checkpoint_interval_s;
@@ -387,7 +390,7 @@ TriaxialResult run_triaxial(const TriaxialRequest& req, std::ostream& log) {
   driver.tag = kTriaxialTag;
   driver.progress = std::ref(line);
   if (run.resume && fs::exists(driver.checkpoint)) {
-    load_stages(driver.checkpoint, kTriaxialTag, sim, stages, next);
+    load_stages(driver.checkpoint, kTriaxialTag, sim, stages, next, guard_speed);
     log << "triaxial: resuming from " << driver.checkpoint.string() << " at stage " << next + 1 << " of "
         << stages.size() << '\n';
   }
@@ -400,7 +403,7 @@ TriaxialResult run_triaxial(const TriaxialRequest& req, std::ostream& log) {
   };
   line.set_prefix("triaxial: ");
   try {
-    run_stages(sim, stages, next, driver);
+    run_stages(sim, stages, next, driver, guard_speed);
   } catch (const std::runtime_error&) {
     line.end();
     write_atomically(run.directory / "triaxial_consolidation.csv", {consolidation_csv()});

@@ -58,6 +58,8 @@ RunOutput::RunOutput(const Scenario& sc, bool force) : dir_(sc.output.directory)
   } else if (!fs::create_directories(dir_, ec) && ec) {
     throw std::runtime_error("cannot create run directory '" + dir_.string() + "': " + ec.message());
   }
+  // A fresh run (--force into an old directory) must not leave an old run's checkpoint for a resume.
+  fs::remove_all(run_checkpoint_file(dir_).parent_path(), ec);
 
   File scenario = open("scenario.toml");
   fmt::format_to(std::back_inserter(row_), "# Resolved scenario of this run: {}", sc.file);
@@ -266,6 +268,8 @@ RunResumePoint read_run_checkpoint(const std::filesystem::path& directory, Simul
   in.get(at.series_bytes);
   in.get(at.trajectory_bytes);
   in.get(at.wall_seconds);
+  in.get(at.name);
+  in.get(at.file);
   if (in.get<std::uint64_t>() != kRunTag || !in.at_end())
     in.fail("the run's state does not end where it should");
   if (sim.step_count() != at.first_step + at.steps_done) in.fail("inconsistent step counts");
@@ -360,6 +364,8 @@ RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress, const Ru
       w.put(out.series_bytes());
       w.put(out.trajectory_bytes());
       w.put(wall_before + std::chrono::duration<double>(Progress::Clock::now() - start).count());
+      w.put(sc.name);
+      w.put(sc.file);
       w.put(kRunTag);
       return w.take();
     };

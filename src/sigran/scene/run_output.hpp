@@ -37,6 +37,7 @@ struct RunResumePoint {
   double guard_speed = 0.0;                              // m/s: the guards' speed limit of the run
   std::uint64_t series_bytes = 0, trajectory_bytes = 0;  // of the .part files at the checkpoint
   double wall_seconds = 0.0;                             // of the step loop before the stop
+  std::string name, file;  // of the scenario as first run (summary.json names them)
 };
 
 // Checkpoints of a run: checkpoint/run.ckpt in its directory, every interval_s of wall-clock time and

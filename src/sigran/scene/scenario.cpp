@@ -403,7 +403,8 @@ void read_simulation(const TableReader& top, Scenario& sc) {
   if (sim.time_step > 0.0 && dt_c > 0.0)
     t.require("time_step", sim.time_step <= dt_c,
               num(sim.time_step) + " s exceeds the critical time step " + num(dt_c) +
-                  " s of the contact models (the Rayleigh step for hertz_mindlin, sqrt(m / k_n) for linear); "
+                  " s of the contact models (the Rayleigh step for hertz_mindlin, sqrt(m / max(k_n, 3.5 "
+                  "k_t)) for linear); "
                   "use at most that, or omit time_step for " +
                   num(sim.time_step_fraction) + " of it");
 }

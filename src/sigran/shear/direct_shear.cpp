@@ -123,10 +123,13 @@ DirectShearPlan plan(const DirectShearSpec& s) {
   Material g = s.grain;
   if (g.shear_modulus <= 0.0) g.shear_modulus = g.youngs_modulus / (2.0 * (1.0 + g.poisson_ratio));
   if (s.contact_model == ContactModel::LinearSpringDashpot) {
-    // The linear model's critical step, sqrt(m / k_n), of the lightest grain on the stiffer pair.
+    // The linear model's critical step of the lightest grain on the stiffer pair (the pairs' k_t in the
+    // grains' ratio: linear_spring_dashpot.hpp).
     const double m_min = g.density * std::numbers::pi / 6.0 * p.d_min * p.d_min * p.d_min;
-    p.time_step = s.time_step_fraction *
-                  linear::critical_time_step(m_min, std::max(s.normal_stiffness, s.wall_normal_stiffness));
+    const double k_n = std::max(s.normal_stiffness, s.wall_normal_stiffness);
+    const double k_t =
+        (s.tangential_stiffness > 0.0 ? s.tangential_stiffness / s.normal_stiffness : 2.0 / 7.0) * k_n;
+    p.time_step = s.time_step_fraction * linear::critical_time_step(m_min, k_n, k_t);
   } else {
     p.time_step = s.time_step_fraction * rayleigh_time_step(0.5 * p.d_min, g);
   }
@@ -663,7 +666,7 @@ ShearReport continue_test(Simulation& sim, TestState& st, const DirectShearSpec&
     return st.stage == 1;
   };
 
-  // Shearing; a checkpoint may fall before any step.
+  // Shearing; its first call books the state the consolidation left (a checkpoint's, too).
   const double frame_step = frame_interval(s);
   auto wall_start = std::chrono::steady_clock::now();
   double wall_before = out.shear_wall_seconds;

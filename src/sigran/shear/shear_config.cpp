@@ -210,8 +210,10 @@ void read_contact(const TableReader& t, DirectShearSpec& s) {
                  "must not be negative (N/m; 0: 2/7 of normal)");
     non_negative(t, "wall_normal_stiffness", s.wall_normal_stiffness,
                  "must not be negative (N/m; 0: normal_stiffness)");
-    t.require("damping_ratio", s.damping_ratio < 1.0,
-              "must be below 1 with the linear model (its no-tension dashpot is overdamped from 1)");
+    t.require(
+        "damping_ratio", s.damping_ratio < 1.0,
+        "must be below 1 with the linear model (its no-tension dashpot is overdamped from 1; the default 1 "
+        "is the seed's Hertz damping): give contact.damping_ratio");
   } else {
     for (const char* key : {"normal_stiffness", "tangential_stiffness", "wall_normal_stiffness"})
       if (t.has(key))

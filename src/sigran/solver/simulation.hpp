@@ -123,7 +123,8 @@ class Simulation {
   double time() const { return time_; }
   std::uint64_t step_count() const { return step_count_; }
   // s: the smallest critical step of the particles' pairs (contact_model.hpp: the Rayleigh step for
-  // Hertz-Mindlin, sqrt(m / k_n) for the linear model); the automatic step is time_step_fraction of it.
+  // Hertz-Mindlin, sqrt(m / max(k_n, 3.5 k_t)) for the linear model); the automatic step is
+  // time_step_fraction of it.
   double critical_time_step() const { return rayleigh_dt_; }
   // The largest damping rate x_i = dt sum_j (c_n + 3.5 c_t) / m_i at the last force evaluation that a
   // kick has passed over (explicit damping is unstable from about 1; see DampingIntegration).
@@ -141,7 +142,12 @@ class Simulation {
   std::size_t lost_particles() const;  // outside the open bounds of the domain
 
   // Changes the contact parameters during a run (e.g. deposition friction); keeps history.
-  void set_pair(int a, int b, const PairInput& in) { pairs.set(a, b, in); }
+  // Sets a pair's contact parameters; after initialise() the time step follows (a linear pair's
+  // stiffness sets the critical step).
+  void set_pair(int a, int b, const PairInput& in) {
+    pairs.set(a, b, in);
+    if (initialised_) update_time_step();
+  }
   // Changes a material's Young's modulus during a run (a stiffness ramp), keeping contact history (the
   // Mindlin springs are rescaled by the contact law). An automatic time step follows the new Rayleigh
   // step; a fixed one above it is refused.

@@ -10,11 +10,14 @@ namespace sigran {
 
 namespace {
 
-std::string save_state(const Simulation& sim, const Stages& stages, std::size_t next, std::uint64_t tag) {
+// guard_speed: the guards' speed limit of stage `next` where it was asked already (0: not yet).
+std::string save_state(const Simulation& sim, const Stages& stages, std::size_t next, double guard_speed,
+                       std::uint64_t tag) {
   BinaryWriter w;
   w.put(tag);
   sim.save(w);
   w.put<std::uint64_t>(next);
+  w.put(guard_speed);
   w.put<std::uint64_t>(stages.size());
   for (const auto& s : stages) s->save(w);
   w.put(tag);
@@ -23,7 +26,8 @@ std::string save_state(const Simulation& sim, const Stages& stages, std::size_t 
 
 }  // namespace
 
-void run_stages(Simulation& sim, Stages& stages, std::size_t& next, const StageRun& run) {
+void run_stages(Simulation& sim, Stages& stages, std::size_t& next, const StageRun& run,
+                double resumed_guard_speed) {
   auto last_checkpoint = std::chrono::steady_clock::now();
   std::size_t limits_of = stages.size();  // the stage `limits` were asked of
   GuardLimits limits;
@@ -31,6 +35,8 @@ void run_stages(Simulation& sim, Stages& stages, std::size_t& next, const StageR
     Stage& stage = *stages[next];
     if (limits_of != next) {
       limits = stage.guard_limits(sim);
+      // A resumed stage judges by the limit of the uninterrupted run (taken from its state then).
+      if (limits_of == stages.size() && resumed_guard_speed > 0.0) limits.max_speed = resumed_guard_speed;
       limits_of = next;
     }
     const bool done = stage.run(sim, limits.interval);
@@ -42,7 +48,10 @@ void run_stages(Simulation& sim, Stages& stages, std::size_t& next, const StageR
     const bool stop = run.stop_requested && run.stop_requested();
     const auto now = std::chrono::steady_clock::now();
     if (!stop && std::chrono::duration<double>(now - last_checkpoint).count() < run.checkpoint_interval_s) continue;
-    write_checkpoint(run.checkpoint, run.save ? run.save(sim, next) : save_state(sim, stages, next, run.tag));
+    write_checkpoint(
+        run.checkpoint,
+        run.save ? run.save(sim, next)
+                 : save_state(sim, stages, next, limits_of == next ? limits.max_speed : 0.0, run.tag));
     last_checkpoint = now;
     if (stop)
       throw Interrupted("interrupted at t = " + std::to_string(sim.time()) + " s (step " +
@@ -51,12 +60,14 @@ void run_stages(Simulation& sim, Stages& stages, std::size_t& next, const StageR
 }
 
 void load_stages(const std::filesystem::path& file, std::uint64_t tag, Simulation& sim, Stages& stages,
-                 std::size_t& next) {
+                 std::size_t& next, double& guard_speed) {
   const std::string payload = read_checkpoint(file);
   BinaryReader in(payload, "checkpoint " + file.string());
   if (in.get<std::uint64_t>() != tag) in.fail("not a checkpoint of this test (or of another version)");
   sim.load(in);
   next = in.get<std::uint64_t>();
+  in.get(guard_speed);
+  if (!(guard_speed >= 0.0)) in.fail("bad guard speed");
   if (in.get<std::uint64_t>() != stages.size() || next > stages.size())
     in.fail("its stages are not this configuration's");
   for (auto& s : stages) s->load(in);

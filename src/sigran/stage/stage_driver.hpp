@@ -81,11 +81,14 @@ struct StageRun {
 
 // Runs stages[next..] to their end; `next` is advanced as each completes. The simulation must be
 // initialised. Throws what a stage throws, GuardError on a guard trip (no checkpoint of that state).
-void run_stages(Simulation& sim, Stages& stages, std::size_t& next, const StageRun& run);
+// resumed_guard_speed (> 0, from load_stages): the guards' speed limit of the resumed stage.
+void run_stages(Simulation& sim, Stages& stages, std::size_t& next, const StageRun& run,
+                double resumed_guard_speed = 0.0);
 
-// Reads a checkpoint of run_stages into `sim`, `next` and `stages` (built as for the interrupted run:
-// the same kinds in the same order). Throws std::runtime_error naming the file when it is not one.
+// Reads a checkpoint of run_stages into `sim`, `next`, `stages` (built as for the interrupted run: the
+// same kinds in the same order) and the guards' speed limit of stage `next` (0: not asked yet). Throws
+// std::runtime_error naming the file when it is not one.
 void load_stages(const std::filesystem::path& file, std::uint64_t tag, Simulation& sim, Stages& stages,
-                 std::size_t& next);
+                 std::size_t& next, double& guard_speed);
 
 }  // namespace sigran
