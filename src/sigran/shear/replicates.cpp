@@ -23,6 +23,7 @@
 
 #include "sigran/io/atomic_file.hpp"
 #include "sigran/io/progress.hpp"
+#include "sigran/io/python_script.hpp"
 #include "sigran/io/toml_reader.hpp"
 #include "sigran/shear/direct_shear.hpp"
 #include "sigran/shear/series.hpp"
@@ -341,8 +342,7 @@ ReplicateOutcome summarise_replicate_directory(const ReplicateRequest& req, std:
   write_atomically(req.directory / "envelopes.csv", {envelopes_csv(with_c, origin)});
   log << '\n' << md << '\n';
   if (!req.plot_script.empty()) {
-    const std::string cmd = "/usr/bin/python3 '" + req.plot_script + "' '" + req.directory.string() + "'";
-    const bool figures = std::system(cmd.c_str()) == 0;
+    const bool figures = run_python_script(req.plot_script, req.directory);
     log << (figures ? "figures: figure2_stress_ratio_dilation.png (every replicate), "
                       "figure3_failure_envelope.png\n"
                     : "figures not made (needs Debian's python3-matplotlib); the CSV files hold the data\n");

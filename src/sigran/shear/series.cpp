@@ -20,6 +20,7 @@
 #include "sigran/io/binary_io.hpp"
 #include "sigran/io/checkpoint.hpp"
 #include "sigran/io/progress.hpp"
+#include "sigran/io/python_script.hpp"
 #include "sigran/shear/micro_output.hpp"
 
 namespace sigran {
@@ -420,8 +421,7 @@ SeriesOutcome run_series(const SeriesRequest& req, std::ostream& log) {
   log << '\n' << out.table_markdown << '\n';
 
   if (!req.plot_script.empty()) {
-    const std::string cmd = "/usr/bin/python3 '" + req.plot_script + "' '" + req.directory.string() + "'";
-    out.figures = std::system(cmd.c_str()) == 0;
+    out.figures = run_python_script(req.plot_script, req.directory);
     log << (out.figures ? "figures: figure2_stress_ratio_dilation.png, figure3_failure_envelope.png\n"
                         : "figures not made (needs Debian's python3-matplotlib); the CSV files hold the data\n");
   }

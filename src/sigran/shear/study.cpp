@@ -14,6 +14,7 @@
 
 #include "sigran/io/atomic_file.hpp"
 #include "sigran/io/progress.hpp"
+#include "sigran/io/python_script.hpp"
 #include "sigran/io/toml_reader.hpp"
 #include "sigran/scene/scenario.hpp"
 #include "sigran/shear/replicates.hpp"
@@ -262,9 +263,9 @@ std::vector<StudyPointResult> run_study(const StudyRequest& req, std::ostream& l
   write_atomically(req.directory / "study.csv", {study_csv(results)});
   write_atomically(req.directory / "study.md", {study_markdown(results, req.study.name)});
   if (!req.plot_script.empty()) {
-    const std::string cmd = "/usr/bin/python3 '" + req.plot_script + "' '" + req.directory.string() + "'";
-    log << (std::system(cmd.c_str()) == 0 ? "figures: study_<key>.png, one per sweep\n"
-                                          : "figures not made (needs Debian's python3-matplotlib)\n");
+    log << (run_python_script(req.plot_script, req.directory)
+                ? "figures: study_<key>.png, one per sweep\n"
+                : "figures not made (needs Debian's python3-matplotlib)\n");
   }
   return results;
 }
