@@ -12,7 +12,7 @@
 
 #include "sigran/io/atomic_file.hpp"
 #include "sigran/io/progress.hpp"
-#include "sigran/io/python_script.hpp"
+#include "sigran/lab/lab_test_run.hpp"
 #include "sigran/stage/stage_driver.hpp"
 
 namespace sigran {
@@ -220,22 +220,10 @@ OedometerResult run_oedometer(const OedometerRequest& req, std::ostream& log) {
   const SeriesRequest& run = req.run;
   const DirectShearSpec& spec = run.spec;
   if (req.stresses.size() < 2) throw std::invalid_argument("an oedometer path needs at least two stresses");
-  const fs::path checkpoints = run.directory / "checkpoint";
-  require_usable_run_directory(run.directory, run.resume, run.force);
-  if (!run.resume) fs::remove_all(checkpoints);
-  fs::create_directories(checkpoints);
-  const auto t0 = std::chrono::steady_clock::now();
-  if (!run.resume) write_atomically(run.directory / "config.toml", {run.resolved_config});
-
-  const fs::path done = checkpoints / "oedometer.done";
-  if (run.resume && fs::exists(done)) {
-    log << "oedometer: complete before (" << done.string() << "); its results are in " << run.directory.string()
-        << '\n';
-    return {};
-  }
-  StageLine line(run.quiet);
+  LabTestRun test(run, "oedometer", kOedometerTag, log);
+  if (test.complete_before()) return {};
   SampleReport sample_report;
-  const Simulation sample = obtain_sample(run, sample_report, line, log);
+  const Simulation sample = test.sample(sample_report);
 
   // The test: the sample in its box (every wall fixed: a rigid ring), the test's friction, the platen.
   Simulation sim = sample;
@@ -250,49 +238,23 @@ OedometerResult run_oedometer(const OedometerRequest& req, std::ostream& log) {
   for (std::size_t k = 0; k < req.stresses.size(); ++k)
     stages.push_back(std::make_unique<LoadStep>(spec, req.stresses[k], k > 0 ? req.stresses[k - 1] : 0.0, platen,
                                                 area, solids));
-  std::size_t next = 0;
-  double guard_speed = 0.0;  // of a resumed stage
-  StageRun driver;
-  driver.checkpoint = checkpoints / "oedometer.ckpt";
-  driver.checkpoint_interval_s = run.checkpoint_interval_s;
-  driver.stop_requested = run.stop_requested;
-  driver.tag = kOedometerTag;
-  driver.progress = std::ref(line);
-  if (run.resume && fs::exists(driver.checkpoint)) {
-    load_stages(driver.checkpoint, kOedometerTag, sim, stages, next, guard_speed);
-    log << "oedometer: resuming from " << driver.checkpoint.string() << " at step " << next + 1 << " of "
-        << stages.size() << '\n';
-  }
-  line.set_prefix("oedometer: ");
-  try {
-    run_stages(sim, stages, next, driver, guard_speed);
-  } catch (const std::runtime_error&) {
-    line.end();
-    write_atomically(run.directory / "oedometer_windows.csv", {windows_csv(stages)});
-    throw;
-  }
-  line.end();
+  test.run(sim, stages,
+           [&] { write_atomically(run.directory / "oedometer_windows.csv", {windows_csv(stages)}); });
   std::vector<OedometerRow> rows;
   for (const auto& stage : stages) rows.push_back(static_cast<const LoadStep&>(*stage).row());
   OedometerResult r = analyse_oedometer(std::move(rows));
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double wall = test.wall_seconds();
   write_atomically(run.directory / "oedometer.csv", {oedometer_csv(r.rows)});
   write_atomically(run.directory / "oedometer_windows.csv", {windows_csv(stages)});
   write_atomically(run.directory / "oedometer.json", {oedometer_json(r, sample_report, wall)});
-  write_atomically(done, {"complete\n"});
-  std::error_code ec;
-  fs::remove(driver.checkpoint, ec);  // complete: its results are the files
+  test.finish();
   for (std::size_t k = 0; k < r.rows.size(); ++k)
     log << fmt::format("  {:>8.4g} kPa: void ratio {:.4f}, solid fraction {:.4f}, strain {:.5f}{}\n",
                        r.rows[k].stress / 1e3, r.rows[k].void_ratio, r.rows[k].solid_fraction, r.rows[k].strain,
                        k > 0 ? fmt::format(", constrained modulus {:.4g} MPa", r.constrained_modulus[k - 1] / 1e6)
                              : "");
   log << fmt::format("compression index {:.4g}, swelling index {:.4g}\n", r.compression_index, r.swelling_index);
-  if (!run.plot_script.empty()) {
-    const bool drawn =
-        run_python_script(fs::path(run.plot_script).parent_path() / "plot_oedometer.py", run.directory);
-    log << (drawn ? "figure: oedometer.png\n" : "figure not made (needs Debian's python3-matplotlib)\n");
-  }
+  test.draw("plot_oedometer.py", "oedometer.png");
   log << "oedometer done in " << format_duration(wall) << "; results in " << run.directory.string() << '\n';
   return r;
 }

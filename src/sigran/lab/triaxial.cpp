@@ -14,7 +14,7 @@
 
 #include "sigran/io/atomic_file.hpp"
 #include "sigran/io/progress.hpp"
-#include "sigran/io/python_script.hpp"
+#include "sigran/lab/lab_test_run.hpp"
 #include "sigran/stage/stage_driver.hpp"
 
 namespace sigran {
@@ -331,21 +331,10 @@ TriaxialResult run_triaxial(const TriaxialRequest& req, std::ostream& log) {
   const SeriesRequest& run = req.run;
   const DirectShearSpec& spec = run.spec;
   const TriaxialSpec& tx = req.triaxial;
-  const fs::path checkpoints = run.directory / "checkpoint";
-  require_usable_run_directory(run.directory, run.resume, run.force);
-  if (!run.resume) fs::remove_all(checkpoints);
-  fs::create_directories(checkpoints);
-  const auto t0 = std::chrono::steady_clock::now();
-  if (!run.resume) write_atomically(run.directory / "config.toml", {run.resolved_config});
-  const fs::path done = checkpoints / "triaxial.done";
-  if (run.resume && fs::exists(done)) {
-    log << "triaxial: complete before (" << done.string() << "); its results are in "
-        << run.directory.string() << '\n';
-    return {};
-  }
-  StageLine line(run.quiet);
+  LabTestRun test(run, "triaxial", kTriaxialTag, log);
+  if (test.complete_before()) return {};
   SampleReport sample_report;
-  const Simulation sample = obtain_sample(run, sample_report, line, log);
+  const Simulation sample = test.sample(sample_report);
   double top = 0.0, d_max = 0.0;
   for (std::size_t i = 0; i < sample.particles.size(); ++i) {
     top = std::max(top, sample.particles.position[i].z + sample.particles.radius[i]);
@@ -381,19 +370,6 @@ TriaxialResult run_triaxial(const TriaxialRequest& req, std::ostream& log) {
   stages.push_back(std::make_unique<IsotropicStage>(spec, tx, cell, cap));
   // The platen at the shear velocity of the inertial number at sigma_3 (the direct shear's scaling).
   stages.push_back(std::make_unique<CompressionStage>(tx, cell, velocity));
-  std::size_t next = 0;
-  double guard_speed = 0.0;  // of a resumed stage
-  StageRun driver;
-  driver.checkpoint = checkpoints / "triaxial.ckpt";
-  driver.checkpoint_interval_s = run.checkpoint_interval_s;
-  driver.stop_requested = run.stop_requested;
-  driver.tag = kTriaxialTag;
-  driver.progress = std::ref(line);
-  if (run.resume && fs::exists(driver.checkpoint)) {
-    load_stages(driver.checkpoint, kTriaxialTag, sim, stages, next, guard_speed);
-    log << "triaxial: resuming from " << driver.checkpoint.string() << " at stage " << next + 1 << " of "
-        << stages.size() << '\n';
-  }
   auto consolidation_csv = [&] {
     std::string s = "step,time_s,platen_Pa,x0_Pa,x1_Pa,y0_Pa,y1_Pa,height_m\n";
     for (const auto& w : static_cast<const IsotropicStage&>(*stages[0]).windows())
@@ -401,34 +377,21 @@ TriaxialResult run_triaxial(const TriaxialRequest& req, std::ostream& log) {
                        w.platen, w.x0, w.x1, w.y0, w.y1, w.height);
     return s;
   };
-  line.set_prefix("triaxial: ");
-  try {
-    run_stages(sim, stages, next, driver, guard_speed);
-  } catch (const std::runtime_error&) {
-    line.end();
-    write_atomically(run.directory / "triaxial_consolidation.csv", {consolidation_csv()});
-    throw;
-  }
-  line.end();
+  test.run(sim, stages,
+           [&] { write_atomically(run.directory / "triaxial_consolidation.csv", {consolidation_csv()}); });
   TriaxialResult r = analyse_triaxial(static_cast<const CompressionStage&>(*stages[1]).rows());
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double wall = test.wall_seconds();
   write_atomically(run.directory / "triaxial.csv", {triaxial_csv(r.rows)});
   write_atomically(run.directory / "triaxial_consolidation.csv", {consolidation_csv()});
   write_atomically(run.directory / "triaxial.json", {triaxial_json(r, tx, sample_report, wall)});
-  write_atomically(done, {"complete\n"});
-  std::error_code ec;
-  fs::remove(driver.checkpoint, ec);
+  test.finish();
   log << fmt::format(
       "triaxial at {:g} kPa: peak sigma_1 / sigma_3 {:.4f} at eps_a {:.4f} (phi'_peak {:.2f} deg), final "
       "{:.4f} "
       "(phi' {:.2f} deg), largest dilatancy -d(eps_v)/d(eps_a) {:.3f}, E50 {:.4g} MPa\n",
       tx.confining_stress / 1e3, r.peak_ratio, r.peak_axial_strain, r.phi_peak_deg, r.final_ratio,
       r.phi_final_deg, r.max_dilatancy, r.e50 / 1e6);
-  if (!run.plot_script.empty()) {
-    const bool drawn =
-        run_python_script(fs::path(run.plot_script).parent_path() / "plot_triaxial.py", run.directory);
-    log << (drawn ? "figure: triaxial.png\n" : "figure not made (needs Debian's python3-matplotlib)\n");
-  }
+  test.draw("plot_triaxial.py", "triaxial.png");
   log << "triaxial done in " << format_duration(wall) << "; results in " << run.directory.string() << '\n';
   return r;
 }
