@@ -16,9 +16,10 @@
 #include <vector>
 
 #include "bed_scene.hpp"
+#include "sigran/core/binary_io.hpp"
 #include "sigran/geometry/wall.hpp"
-#include "sigran/io/binary_io.hpp"
 #include "sigran/io/checkpoint.hpp"
+#include "sigran/io/simulation_checkpoint.hpp"
 #include "sigran/measure/packing.hpp"
 #include "sigran/micro/frame.hpp"
 
@@ -39,7 +40,7 @@ Bed bed_from_checkpoint(const std::string& file, double box_x, double box_y) {
   const std::string payload = sigran::read_checkpoint(file);
   sigran::BinaryReader in(payload, "checkpoint " + file);
   sigran::Simulation sim;
-  sim.load(in);
+  load_simulation(sim, in);
   Bed bed;
   bed.box = {box_x, box_y, 0.0};
   const sigran::Particles& p = sim.particles;
@@ -111,7 +112,8 @@ int main(int argc, char** argv) {
                                                                   {"grid", sigran::Simulation::SpatialOrder::Grid}},
           CLI::ignore_case));
   run->add_option("--inner-fraction", inner_fraction,
-                  "the inner list's gap as a fraction of the skin (Simulation::inner_skin_fraction), to tune it")
+                  "the inner list's gap as a fraction of the skin (ForceEngineOptions::inner_skin_fraction), "
+                  "to tune it")
       ->check(CLI::Range(0.0, 1.0));
   run->add_flag("--skin-list-only", skin_list_only,
                 "the force loop scans the skin list itself (no inner list), to measure what that buys");
@@ -154,10 +156,10 @@ int main(int argc, char** argv) {
       sigran::BinaryReader in(payload, "checkpoint " + checkpoint_path);
       in.get<std::uint64_t>();  // the test's tag; the simulation's own tag is checked by load()
       sigran::Simulation sim;
-      sim.load(in);
+      load_simulation(sim, in);
       omp_set_num_threads(threads);
       sim.set_threads(threads);  // the checkpoint holds the team of the run that wrote it
-      sim.adaptive_skin = !fixed_skin;
+      sim.engine_options.adaptive_skin = !fixed_skin;
       sim.run(static_cast<std::uint64_t>(warmup));
       const std::uint64_t builds = sim.list_builds();
       const auto t0 = std::chrono::steady_clock::now();
@@ -210,8 +212,8 @@ int main(int argc, char** argv) {
     }
     bed = Bed{};  // the simulation holds the particles now: the file's copy would only add to the peak memory
     omp_set_num_threads(threads);
-    sim.inner_list = !skin_list_only;
-    if (inner_fraction >= 0.0) sim.inner_skin_fraction = inner_fraction;
+    sim.engine_options.inner_list = !skin_list_only;
+    if (inner_fraction >= 0.0) sim.engine_options.inner_skin_fraction = inner_fraction;
     sim.initialise();
     // As a direct shear test does with its sample (and LIGGGHTS with its atoms): neighbours in space
     // become neighbours in memory; a bed at rest in the order that keeps partners closest (--order).

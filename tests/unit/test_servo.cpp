@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "sigran/core/binary_io.hpp"
 #include "sigran/geometry/wall.hpp"
-#include "sigran/io/binary_io.hpp"
 
 using namespace sigran;
 

@@ -2,10 +2,10 @@
 // the same bytes as the uninterrupted run (positions, velocities, contact history, servo memory, books,
 // clocks), on one thread and on two (the team size is part of the state); a damaged state is refused.
 #include <gtest/gtest.h>
-
 #include <omp.h>
 
 #include "sigran/geometry/box.hpp"
+#include "sigran/io/simulation_checkpoint.hpp"
 #include "support/box_scene.hpp"
 
 using namespace sigran;
@@ -34,7 +34,7 @@ Simulation scene() {
 
 std::string state(const Simulation& sim) {
   BinaryWriter w;
-  sim.save(w);
+  save_simulation(sim, w);
   return w.take();
 }
 
@@ -50,7 +50,7 @@ void resume_equals_uninterrupted(int threads) {
   omp_set_num_threads(1);  // the loaded simulation keeps its own team
   Simulation b;
   BinaryReader in(saved, "test state");
-  b.load(in);
+  load_simulation(b, in);
   EXPECT_TRUE(in.at_end());
   EXPECT_EQ(b.team(), threads);
   b.run(3000);
@@ -78,7 +78,7 @@ TEST(Checkpoint, DamagedStateIsRefused) {
   EXPECT_THROW(
       {
         try {
-          b.load(truncated);
+          load_simulation(b, truncated);
         } catch (const std::runtime_error& e) {
           EXPECT_NE(std::string(e.what()).find("half.ckpt: "), std::string::npos) << e.what();
           throw;
@@ -88,5 +88,5 @@ TEST(Checkpoint, DamagedStateIsRefused) {
   std::string wrong = saved;
   wrong[0] ^= 0x55;
   BinaryReader bad(wrong, "wrong.ckpt");
-  EXPECT_THROW(b.load(bad), std::runtime_error);
+  EXPECT_THROW(load_simulation(b, bad), std::runtime_error);
 }

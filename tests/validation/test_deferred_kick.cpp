@@ -11,7 +11,8 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "sigran/io/binary_io.hpp"
+#include "sigran/core/binary_io.hpp"
+#include "sigran/io/simulation_checkpoint.hpp"
 #include "support/box_scene.hpp"
 
 using namespace sigran;
@@ -92,10 +93,10 @@ TEST(DeferredKick, StateIsNotReadWhileAKickIsPending) {
   EXPECT_THROW((void)sim.energy_state(), std::logic_error);
   EXPECT_THROW((void)sim.energy_report(), std::logic_error);
   BinaryWriter out;
-  EXPECT_THROW(sim.save(out), std::logic_error);
+  EXPECT_THROW(save_simulation(sim, out), std::logic_error);
   Access::complete_step(sim);
   EXPECT_NO_THROW((void)sim.energy_state());
-  EXPECT_NO_THROW(sim.save(out));
+  EXPECT_NO_THROW(save_simulation(sim, out));
 }
 
 // run_while: the bytes of step() whatever its callback stops at, a pending kick within the callback (the

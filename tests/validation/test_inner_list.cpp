@@ -1,7 +1,7 @@
-// The inner list (Simulation::inner_list) and the adaptive skin (Simulation::adaptive_skin) only shorten
-// what the force loop scans: the same touching pairs are met in the same order, so a run with them and
-// one scanning the whole fixed-skin list must end in the same bytes, through settling (the inner list
-// filtered again and again as the grains move, switched off while they fly, back once they rest; the
+// The inner list (ForceEngineOptions::inner_list) and the adaptive skin (ForceEngineOptions::adaptive_skin)
+// only shorten what the force loop scans: the same touching pairs are met in the same order, so a run with
+// them and one scanning the whole fixed-skin list must end in the same bytes, through settling (the inner
+// list filtered again and again as the grains move, switched off while they fly, back once they rest; the
 // skin shrunk and grown with the motion) and through rebuilds of the skin list.
 #include <gtest/gtest.h>
 
@@ -22,8 +22,8 @@ namespace {
 
 Simulation settling_box(bool inner) {
   Simulation sim = test::settling_box();
-  sim.inner_list = inner;
-  sim.adaptive_skin = false;  // the inner list is used only while the skin is the largest
+  sim.engine_options.inner_list = inner;
+  sim.engine_options.adaptive_skin = false;  // the inner list is used only while the skin is the largest
   return sim;
 }
 
@@ -60,7 +60,7 @@ TEST(InnerList, SameBytesAsTheSkinList) {
 
 TEST(InnerList, NegativeFractionRefused) {
   Simulation sim = test::settling_box();
-  sim.inner_skin_fraction = -0.1;  // would drop touching pairs from the scan
+  sim.engine_options.inner_skin_fraction = -0.1;  // would drop touching pairs from the scan
   EXPECT_THROW(sim.initialise(), std::invalid_argument);
 }
 
@@ -81,8 +81,8 @@ TEST(SimulationLists, StepAfterAppendingInitialisesAgain) {
 // through settling (a gas at first, where the automatic choice walks entries; a bed at the end, rows).
 TEST(ScanWalk, RowsAndEntriesGiveTheSameBytes) {
   Simulation rows = test::settling_box(), entries = test::settling_box(), automatic = test::settling_box();
-  rows.scan_walk = Simulation::ScanWalk::Rows;
-  entries.scan_walk = Simulation::ScanWalk::Entries;
+  rows.engine_options.scan_walk = ForceEngineOptions::ScanWalk::Rows;
+  entries.engine_options.scan_walk = ForceEngineOptions::ScanWalk::Entries;
   for (int chunk = 0; chunk < 14; ++chunk) {
     rows.run(1000);
     entries.run(1000);
@@ -98,14 +98,14 @@ TEST(ScanWalk, RowsAndEntriesGiveTheSameBytes) {
   EXPECT_GT(rows.contact_count(), rows.particles.size());  // a settled bed at the end
 }
 
-// Prefetching the partners' data (Simulation::prefetch_partners) only asks the memory for lines early,
-// and the batches it goes with (256 contacts, not 128) only cut the same scan elsewhere: on or off, the
-// same bytes through settling, books included (more than 512 pair contacts at the end: more than one
+// Prefetching the partners' data (ForceEngineOptions::prefetch_partners) only asks the memory for lines
+// early, and the batches it goes with (256 contacts, not 128) only cut the same scan elsewhere: on or off,
+// the same bytes through settling, books included (more than 512 pair contacts at the end: more than one
 // batch of either size).
 TEST(Prefetch, OnAndOffGiveTheSameBytes) {
   Simulation on = test::settling_box(), off = test::settling_box();
-  on.prefetch_partners = Simulation::Prefetch::On;
-  off.prefetch_partners = Simulation::Prefetch::Off;
+  on.engine_options.prefetch_partners = ForceEngineOptions::Prefetch::On;
+  off.engine_options.prefetch_partners = ForceEngineOptions::Prefetch::Off;
   for (int chunk = 0; chunk < 14; ++chunk) {
     on.run(1000);
     off.run(1000);
@@ -128,9 +128,9 @@ TEST(AdaptiveSkin, SameBytesAsTheFixedSkin) {
 #endif
   Simulation adaptive = test::settling_box(), fixed = test::settling_box();
   // The shaken box uses its skin up every ~160 steps: a target of 50 makes the rule shrink it.
-  adaptive.skin_rebuild_steps = 50;
-  fixed.adaptive_skin = false;
-  fixed.inner_list = false;
+  adaptive.engine_options.skin_rebuild_steps = 50;
+  fixed.engine_options.adaptive_skin = false;
+  fixed.engine_options.inner_list = false;
   double smallest = 1.0, largest = 0.0;
   for (int chunk = 0; chunk < 14; ++chunk) {
     adaptive.run(1000);
@@ -171,7 +171,7 @@ TEST(AdaptiveSkin, FollowsASteadyDrift) {
   for (int k = 0; k < 27; ++k)
     sim.particles.add({-0.02 + 0.002 * (k % 3), 0.002 * ((k / 3) % 3), 0.002 * (k / 9)}, v, {}, 0.5e-3,
                       sim.pairs.material(0).density, 0);
-  sim.skin_rebuild_steps = 400;
+  sim.engine_options.skin_rebuild_steps = 400;
   sim.initialise();
   const double expected = 2.0 * norm(v) * sim.time_step * 400.0;
   ASSERT_LT(expected, 0.5 * sim.skin);  // within the clamp

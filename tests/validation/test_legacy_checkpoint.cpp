@@ -6,8 +6,9 @@
 
 #include <string>
 
-#include "sigran/io/binary_io.hpp"
+#include "sigran/core/binary_io.hpp"
 #include "sigran/io/checkpoint.hpp"
+#include "sigran/io/simulation_checkpoint.hpp"
 #include "sigran/solver/simulation.hpp"
 
 using namespace sigran;
@@ -16,7 +17,7 @@ TEST(Checkpoint, ReadsTheLayoutWithHistoryPerListedPair) {
   const std::string payload = read_checkpoint(SIGRAN_TEST_DATA "/legacy_sample_v1.ckpt");
   BinaryReader in(payload, "legacy_sample_v1.ckpt");
   Simulation sim;
-  sim.load(in);
+  load_simulation(sim, in);
   ASSERT_GT(sim.particles.size(), 100u);
   // The count of the last evaluation's contacts, saved by the old build, is what was converted: every
   // touching pair (a non-zero stiffness in its listed entry) and every wall contact.

@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "sigran/io/checkpoint.hpp"
+#include "sigran/io/simulation_checkpoint.hpp"
 #include "sigran/shear/direct_shear.hpp"
 #include "support/tiny_shear_box.hpp"
 
@@ -66,8 +67,8 @@ TEST(ShearResume, PreparationStoppedInALayerResumesToTheSameSample) {
   SampleReport resumed_report;
   const Simulation resumed = prepare_sample(spec, resumed_report, {}, &c, true);
   BinaryWriter a, b;
-  uninterrupted.save(a);
-  resumed.save(b);
+  save_simulation(uninterrupted, a);
+  save_simulation(resumed, b);
   EXPECT_TRUE(a.bytes() == b.bytes()) << "the resumed preparation gave another sample";
   EXPECT_EQ(resumed_report.solid_fraction, uninterrupted_report.solid_fraction);
   fs::remove(file);

@@ -11,7 +11,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "sigran/io/binary_io.hpp"
+#include "sigran/core/binary_io.hpp"
+#include "sigran/io/simulation_checkpoint.hpp"
 #include "support/box_scene.hpp"
 
 using namespace sigran;
@@ -118,11 +119,11 @@ TEST(SpatialSort, LoadedSimulationSortsAsTheSavedOne) {
     Simulation original = test::settling_box();
     original.run(2000);
     BinaryWriter w;
-    original.save(w);
+    save_simulation(original, w);
     const std::string bytes = w.take();
     BinaryReader in(bytes, "checkpoint");
     Simulation loaded;
-    loaded.load(in);
+    load_simulation(loaded, in);
     const std::vector<std::int32_t> a = original.sort_spatially(order);
     const std::vector<std::int32_t> b = loaded.sort_spatially(order);
     EXPECT_EQ(a, b);

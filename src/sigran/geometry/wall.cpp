@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "sigran/io/binary_io.hpp"
+#include "sigran/core/binary_io.hpp"
 
 #include <algorithm>
 #include <cmath>

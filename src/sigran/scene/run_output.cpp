@@ -9,8 +9,9 @@
 #include <system_error>
 #include <utility>
 
-#include "sigran/io/binary_io.hpp"
+#include "sigran/core/binary_io.hpp"
 #include "sigran/io/checkpoint.hpp"
+#include "sigran/io/simulation_checkpoint.hpp"
 #include "sigran/solver/guards.hpp"
 #include "sigran/stage/stage_driver.hpp"
 
@@ -260,7 +261,7 @@ RunResumePoint read_run_checkpoint(const std::filesystem::path& directory, Simul
   BinaryReader in(payload, "checkpoint " + file.string());
   if (in.get<std::uint64_t>() != kRunTag)
     in.fail("not the checkpoint of a scenario run (or of another version)");
-  sim.load(in);
+  load_simulation(sim, in);
   RunResumePoint at;
   in.get(at.first_step);
   in.get(at.steps_done);
@@ -357,7 +358,7 @@ RunStats run_scenario(Scenario& sc, RunOutput& out, Progress* progress, const Ru
       out.flush();
       BinaryWriter w;
       w.put(kRunTag);
-      now.save(w);
+      save_simulation(now, w);
       w.put(first);
       w.put(s);
       w.put(guard.max_speed);

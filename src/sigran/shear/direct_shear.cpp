@@ -14,10 +14,11 @@
 #include <stdexcept>
 
 #include "sigran/contact/linear_spring_dashpot.hpp"
+#include "sigran/core/binary_io.hpp"
 #include "sigran/core/generate.hpp"
 #include "sigran/geometry/box.hpp"
-#include "sigran/io/binary_io.hpp"
 #include "sigran/io/checkpoint.hpp"
+#include "sigran/io/simulation_checkpoint.hpp"
 #include "sigran/measure/packing.hpp"
 #include "sigran/prepare/settle.hpp"
 #include "sigran/solver/guards.hpp"
@@ -290,7 +291,7 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
   auto save_layers = [&](int layers_done) {
     BinaryWriter w;
     w.put(kPrepareTag);
-    sim.save(w);
+    save_simulation(sim, w);
     std::ostringstream generator;
     generator << rng;
     w.put(generator.str());
@@ -303,7 +304,7 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
     const std::string payload = read_checkpoint(checkpoint->file);
     BinaryReader in(payload, "checkpoint " + checkpoint->file.string());
     if (in.get<std::uint64_t>() != kPrepareTag) in.fail("not a sample preparation checkpoint");
-    sim.load(in);
+    load_simulation(sim, in);
     std::string generator;
     in.get(generator);
     std::istringstream(generator) >> rng;
@@ -491,7 +492,7 @@ MicroFrame get_frame(BinaryReader& in) {
 std::string save_test(const Simulation& sim, const TestState& st) {
   BinaryWriter w;
   w.put(kTestTag);
-  sim.save(w);
+  save_simulation(sim, w);
   w.put<std::int32_t>(st.stage);
   w.put(st.platen_index);
   w.put(st.t_start);
@@ -534,7 +535,7 @@ void load_test(BinaryReader& in, Simulation& sim, TestState& st) {
         "a test checkpoint of an older SiGran (before 2026-12-23's wall-group forces): run the test again "
         "from its prepared sample (remove this file and resume)");
   if (tag != kTestTag) in.fail("not a direct shear test checkpoint");
-  sim.load(in);
+  load_simulation(sim, in);
   st.stage = in.get<std::int32_t>();
   in.get(st.platen_index);
   in.get(st.t_start);

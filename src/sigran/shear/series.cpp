@@ -16,11 +16,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "sigran/core/binary_io.hpp"
 #include "sigran/io/atomic_file.hpp"
-#include "sigran/io/binary_io.hpp"
 #include "sigran/io/checkpoint.hpp"
 #include "sigran/io/progress.hpp"
 #include "sigran/io/python_script.hpp"
+#include "sigran/io/simulation_checkpoint.hpp"
 #include "sigran/shear/micro_output.hpp"
 
 namespace sigran {
@@ -205,14 +206,14 @@ Simulation obtain_sample(const SeriesRequest& req, SampleReport& report, StageLi
   if (req.resume && fs::exists(sample_file)) {
     const std::string payload = read_checkpoint(sample_file);
     BinaryReader in(payload, "checkpoint " + sample_file.string());
-    sample.load(in);
+    load_simulation(sample, in);
     in.get(report);
     log << "resuming " << req.directory.string() << " from its prepared sample (" << sample_file.string() << ")\n";
   } else if (!req.sample_from.empty()) {
     const fs::path from = req.sample_from / "checkpoint" / "sample.ckpt";
     const std::string payload = read_checkpoint(from);
     BinaryReader in(payload, "checkpoint " + from.string());
-    sample.load(in);
+    load_simulation(sample, in);
     in.get(report);
     write_checkpoint(sample_file, payload);  // this run's own, for a resume
     log << "the prepared sample of " << req.sample_from.string() << " (" << from.string() << ")\n";
@@ -227,7 +228,7 @@ Simulation obtain_sample(const SeriesRequest& req, SampleReport& report, StageLi
     sample = prepare_sample(spec, report, std::ref(line), &prep, req.resume);
     line.end();
     BinaryWriter w;
-    sample.save(w);
+    save_simulation(sample, w);
     w.put(report);
     write_checkpoint(sample_file, w.take());
     std::error_code ec;

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "sigran/io/checkpoint.hpp"
+#include "sigran/io/simulation_checkpoint.hpp"
 
 namespace sigran {
 
@@ -15,7 +16,7 @@ std::string save_state(const Simulation& sim, const Stages& stages, std::size_t 
                        std::uint64_t tag) {
   BinaryWriter w;
   w.put(tag);
-  sim.save(w);
+  save_simulation(sim, w);
   w.put<std::uint64_t>(next);
   w.put(guard_speed);
   w.put<std::uint64_t>(stages.size());
@@ -64,7 +65,7 @@ void load_stages(const std::filesystem::path& file, std::uint64_t tag, Simulatio
   const std::string payload = read_checkpoint(file);
   BinaryReader in(payload, "checkpoint " + file.string());
   if (in.get<std::uint64_t>() != tag) in.fail("not a checkpoint of this test (or of another version)");
-  sim.load(in);
+  load_simulation(sim, in);
   next = in.get<std::uint64_t>();
   in.get(guard_speed);
   if (!(guard_speed >= 0.0)) in.fail("bad guard speed");

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "sigran/io/binary_io.hpp"
+#include "sigran/core/binary_io.hpp"
 #include "sigran/solver/guards.hpp"
 #include "sigran/solver/simulation.hpp"
 
