@@ -3,7 +3,8 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # Labels (`ctest -L unit`): unit (the unit_tests executable and the include-graph check, seconds in all),
-# validation (physics against analytic solutions, conservation laws and reference runs), cli (the program
+# validation (physics against analytic solutions, conservation laws and reference runs), engine (what
+# must not change a result gives the same bytes), cli (the program
 # end to end), output (output files read back by the scripts and by VTK), bench (the peer comparison).
 function(sigran_test name label)
   add_executable(${name} ${ARGN})
@@ -21,6 +22,11 @@ sigran_test(unit_tests unit ${UNIT_TESTS})
 file(GLOB VALIDATION_TESTS CONFIGURE_DEPENDS validation/*.cpp)
 sigran_test(validation_tests validation ${VALIDATION_TESTS})
 target_compile_definitions(validation_tests PRIVATE SIGRAN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# Engine invariance: what changes only the cost (inner list, scan walks, prefetch, spatial order, the
+# deferred kick) or the process (checkpoints and resumes) must give the same bytes.
+file(GLOB ENGINE_TESTS CONFIGURE_DEPENDS engine/*.cpp)
+sigran_test(engine_tests engine ${ENGINE_TESTS})
+target_compile_definitions(engine_tests PRIVATE SIGRAN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # Command-line program: exit statuses, the one-line error, and an end-to-end run (cli/run_cli.cmake).
 set(SIGRAN_CLI_CHECK ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:sigran_cli>)
