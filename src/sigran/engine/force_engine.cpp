@@ -356,7 +356,9 @@ void ForceEngine::add_batch(Particles& particles, ThreadBuffers& buf) {
   const auto last = static_cast<std::int32_t>(buf.last);
   ContactSegment& next = buf.contacts_now;
   // Scalar sums kept in registers, written once: the buffers' scalars share cache lines with pointers.
-  double d_sliding = 0.0, d_rolling = 0.0, d_damping = 0.0;
+  // One running sum over the block's contacts, carried from batch to batch: the books are then the same
+  // bytes whatever the batch capacity (128 or 256, with and without the prefetch).
+  double d_sliding = buf.d_sliding, d_rolling = buf.d_rolling, d_damping = buf.d_damping;
   for (int c = 0; c < b.count; ++c) {
     const std::int32_t i = b.first[c], j = b.second[c];
     if (Prefetch && c + kPrefetchAhead < b.count) {  // as in the gather (pair_forces)
@@ -394,9 +396,9 @@ void ForceEngine::add_batch(Particles& particles, ThreadBuffers& buf) {
     d_rolling += b.e_rolling[c];
     d_damping += b.e_damping[c];
   }
-  buf.d_sliding += d_sliding;
-  buf.d_rolling += d_rolling;
-  buf.d_damping += d_damping;
+  buf.d_sliding = d_sliding;
+  buf.d_rolling = d_rolling;
+  buf.d_damping = d_damping;
   buf.contacts += static_cast<std::size_t>(b.count);
 }
 
