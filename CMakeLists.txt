@@ -41,6 +41,8 @@ target_compile_options(sigran PUBLIC -fno-math-errno)
 # 20 000-bead bed 15 % slower (the second block's gather at 1.5x the first's) and a few more undid it.
 # Aligned, every such variant ran at the fast rate; 1 thread and the 100 000-bead bed were unchanged.
 target_compile_options(sigran PRIVATE -falign-functions=64)
+# Position-independent, so that the Python module (python/, a shared object) links the same library.
+set_target_properties(sigran PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_executable(sigran_cli apps/sigran.cpp)
 set_target_properties(sigran_cli PROPERTIES OUTPUT_NAME sigran)
@@ -49,6 +51,10 @@ target_link_libraries(sigran_cli PRIVATE sigran sigran_warnings)
 # Where the plotting scripts are when the program runs from elsewhere (a copy in /tmp for a long run).
 target_compile_definitions(sigran_cli PRIVATE SIGRAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+option(SIGRAN_BUILD_PYTHON "Build the Python interface (python/) where pybind11 is found" ON)
+if(SIGRAN_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(SIGRAN_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -5,6 +5,8 @@ set -euo pipefail
 
 packages=(cmake g++ make pkg-config libtomlplusplus-dev libcli11-dev libfmt-dev libgtest-dev
           libbenchmark-dev python3 python3-matplotlib python3-numpy python3-vtk9
+          pybind11-dev python3-dev  # the Python interface (python/)
+          xvfb xauth  # an X server for VTK's headless rendering (scripts/render_states.py)
           clang-14 libclang-rt-14-dev libomp-14-dev  # the fuzz target: clang, its libFuzzer and OpenMP runtimes
           liggghts openmpi-bin time)  # the peer code of bench/compare_liggghts.py (and its test)
 missing=()

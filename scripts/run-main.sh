@@ -7,7 +7,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 cmake --preset release >/dev/null
-cmake --build --preset release -j "$(nproc)" --target sigran_cli
+# The program, and the Python interface beside it (PYTHONPATH=build/release/python; docs/python.md).
+cmake --build --preset release -j "$(nproc)" --target sigran_cli sigran_python
 out="runs/direct_shear_quick-$(date +%Y%m%d-%H%M%S)"
 build/release/sigran shear examples/direct_shear_quick.toml --out "$out" "$@"
 echo "results in $out: table3.md (mean and spread over the replicates), replicates.json, figure2_stress_ratio_dilation.png, figure3_failure_envelope.png; each replicate in replicate_<k>/, its tests' micro/ in replicate_<k>/test_<stress>kPa/micro/ (states.pvd for ParaView, band.csv, fabric.csv, energy_budget.csv, PNGs)"

@@ -278,3 +278,16 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
            COMMAND ${SIGRAN_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/include_graph.py --check)
   set_tests_properties(layout.no_include_cycles PROPERTIES LABELS unit)
 endif()
+
+# The Python interface (python/): its bindings against closed forms, and the figure 2 example run through
+# it end to end (label python). Only where the module is built (pybind11 found).
+if(TARGET sigran_python)
+  set(SIGRAN_PYTHON_ENV "PYTHONPATH=${SIGRAN_PYTHON_DIR}" "SIGRAN_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+                        "SIGRAN_PROGRAM=$<TARGET_FILE:sigran_cli>" "OMP_NUM_THREADS=1")
+  add_test(NAME python.interface COMMAND ${SIGRAN_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/test_interface.py)
+  add_test(NAME python.figure2_example
+           COMMAND ${SIGRAN_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/check_figure2.py ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/python_runs/figure2)
+  set_tests_properties(python.interface python.figure2_example
+                       PROPERTIES LABELS python ENVIRONMENT "${SIGRAN_PYTHON_ENV}" TIMEOUT 300)
+endif()
