@@ -28,7 +28,8 @@ namespace {
 py::array_t<double> vectors(const std::vector<Vec3>& v) {
   py::array_t<double> a({static_cast<py::ssize_t>(v.size()), py::ssize_t{3}});
   double* out = a.mutable_data();
-  for (std::size_t k = 0; k < v.size(); ++k) out[3 * k] = v[k].x, out[3 * k + 1] = v[k].y, out[3 * k + 2] = v[k].z;
+  for (std::size_t k = 0; k < v.size(); ++k)
+    out[3 * k] = v[k].x, out[3 * k + 1] = v[k].y, out[3 * k + 2] = v[k].z;
   return a;
 }
 template <class T>
@@ -38,8 +39,8 @@ py::array_t<T> scalars(const std::vector<T>& v) {
   return a;
 }
 // An (n, 3) array written into the particles' vectors, after its shape is checked.
-void set_vectors(std::vector<Vec3>& out, const py::array_t<double, py::array::c_style | py::array::forcecast>& a,
-                 const char* what) {
+void set_vectors(std::vector<Vec3>& out,
+                 const py::array_t<double, py::array::c_style | py::array::forcecast>& a, const char* what) {
   if (a.ndim() != 2 || a.shape(1) != 3 || static_cast<std::size_t>(a.shape(0)) != out.size())
     throw py::value_error(std::string(what) + ": expected an array of shape (" + std::to_string(out.size()) +
                           ", 3)");
@@ -110,10 +111,12 @@ PYBIND11_MODULE(_sigran, m) {
   m.doc() = "SiGran, a DEM virtual laboratory: scenarios, simulations and their state as numpy arrays";
   py::register_exception<sigran::ConfigError>(m, "ConfigError", PyExc_ValueError);
 
-  py::class_<Simulation>(m, "Simulation", "A simulation: particles, walls, contacts, advanced by steps (SI units)")
+  py::class_<Simulation>(m, "Simulation",
+                         "A simulation: particles, walls, contacts, advanced by steps (SI units)")
       .def_property_readonly("time", &Simulation::time, "s since the start")
       .def_property_readonly("step_count", &Simulation::step_count)
-      .def_property_readonly("time_step", [](const Simulation& s) { return s.time_step; }, "s")
+      .def_property_readonly(
+          "time_step", [](const Simulation& s) { return s.time_step; }, "s")
       .def_property_readonly("critical_time_step", &Simulation::critical_time_step,
                              "s, the contact model's (Rayleigh step for Hertz-Mindlin)")
       .def_property_readonly("particle_count", [](const Simulation& s) { return s.particles.size(); })
@@ -127,31 +130,40 @@ PYBIND11_MODULE(_sigran, m) {
           py::arg("steps"), "Advances the given number of steps.")
       .def(
           "run_while",
-          [](Simulation& s, std::uint64_t max_steps, const std::function<bool(double, std::uint64_t)>& between) {
+          [](Simulation& s, std::uint64_t max_steps,
+             const std::function<bool(double, std::uint64_t)>& between) {
             return s.run_while(max_steps,
                                [&](const Simulation::StepView& v) { return between(v.time, v.step); });
           },
           py::arg("max_steps"), py::arg("between"),
           "Runs up to max_steps steps, calling between(time_s, step) after each until it returns False; "
           "returns the steps run. The particles are read after it returns, not inside between.")
-      .def_property_readonly("positions", [](const Simulation& s) { return vectors(s.particles.position); }, "m, (n, 3)")
-      .def_property_readonly("velocities", [](const Simulation& s) { return vectors(s.particles.velocity); }, "m/s")
-      .def_property_readonly("angular_velocities",
-                             [](const Simulation& s) { return vectors(s.particles.angular_velocity); }, "rad/s")
-      .def_property_readonly("forces", [](const Simulation& s) { return vectors(s.particles.force); },
-                             "N, the last evaluation's (gravity included)")
-      .def_property_readonly("torques", [](const Simulation& s) { return vectors(s.particles.torque); }, "N m")
-      .def_property_readonly("rotations", [](const Simulation& s) { return vectors(s.particles.rotation); },
-                             "rad, the integral of the angular velocity")
-      .def_property_readonly("radii", [](const Simulation& s) { return scalars(s.particles.radius); }, "m")
-      .def_property_readonly("masses", [](const Simulation& s) { return scalars(s.particles.mass); }, "kg")
+      .def_property_readonly(
+          "positions", [](const Simulation& s) { return vectors(s.particles.position); }, "m, (n, 3)")
+      .def_property_readonly(
+          "velocities", [](const Simulation& s) { return vectors(s.particles.velocity); }, "m/s")
+      .def_property_readonly(
+          "angular_velocities", [](const Simulation& s) { return vectors(s.particles.angular_velocity); },
+          "rad/s")
+      .def_property_readonly(
+          "forces", [](const Simulation& s) { return vectors(s.particles.force); },
+          "N, the last evaluation's (gravity included)")
+      .def_property_readonly(
+          "torques", [](const Simulation& s) { return vectors(s.particles.torque); }, "N m")
+      .def_property_readonly(
+          "rotations", [](const Simulation& s) { return vectors(s.particles.rotation); },
+          "rad, the integral of the angular velocity")
+      .def_property_readonly(
+          "radii", [](const Simulation& s) { return scalars(s.particles.radius); }, "m")
+      .def_property_readonly(
+          "masses", [](const Simulation& s) { return scalars(s.particles.mass); }, "kg")
       .def_property_readonly("materials", [](const Simulation& s) { return scalars(s.particles.material); })
-      .def_property_readonly("dissipated_sliding",
-                             [](const Simulation& s) { return scalars(s.particles.dissipated_sliding); },
-                             "J per particle")
-      .def_property_readonly("dissipated_rolling",
-                             [](const Simulation& s) { return scalars(s.particles.dissipated_rolling); },
-                             "J per particle")
+      .def_property_readonly(
+          "dissipated_sliding", [](const Simulation& s) { return scalars(s.particles.dissipated_sliding); },
+          "J per particle")
+      .def_property_readonly(
+          "dissipated_rolling", [](const Simulation& s) { return scalars(s.particles.dissipated_rolling); },
+          "J per particle")
       .def(
           "set_velocities",
           [](Simulation& s, const py::array_t<double, py::array::c_style | py::array::forcecast>& v) {
@@ -182,7 +194,8 @@ PYBIND11_MODULE(_sigran, m) {
           },
           py::arg("path"), "Reads a state written by save().");
 
-  py::class_<sigran::Scenario>(m, "Scenario", "A scenario file read and built: its simulation and run settings")
+  py::class_<sigran::Scenario>(m, "Scenario",
+                               "A scenario file read and built: its simulation and run settings")
       .def_property_readonly(
           "simulation", [](sigran::Scenario& s) -> Simulation& { return s.simulation; },
           py::return_value_policy::reference_internal)
@@ -192,7 +205,8 @@ PYBIND11_MODULE(_sigran, m) {
       .def_property_readonly("resolved_toml",
                              [](const sigran::Scenario& s) { return sigran::format_scenario(s.resolved); });
 
-  m.def("load_scenario", &sigran::load_scenario, py::arg("path"), py::arg("overrides") = std::vector<std::string>{},
+  m.def("load_scenario", &sigran::load_scenario, py::arg("path"),
+        py::arg("overrides") = std::vector<std::string>{},
         "Reads a scenario file (examples/README.md's schema), overrides ('key.path=value') applied first.");
   m.def(
       "parse_scenario",

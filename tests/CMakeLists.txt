@@ -277,6 +277,11 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
   add_test(NAME layout.no_include_cycles
            COMMAND ${SIGRAN_PLOT_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/include_graph.py --check)
   set_tests_properties(layout.no_include_cycles PROPERTIES LABELS unit)
+  # The documents stand on their own: links and named paths exist, nothing refers outside the repository,
+  # and the test commands they show read their configurations (--dry-run).
+  add_test(NAME layout.documents_self_contained COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/check_docs.py
+                                                        ${PROJECT_SOURCE_DIR} $<TARGET_FILE:sigran_cli>)
+  set_tests_properties(layout.documents_self_contained PROPERTIES LABELS unit)
 endif()
 
 # The Python interface (python/): its bindings against closed forms, and the figure 2 example run through
@@ -290,4 +295,14 @@ if(TARGET sigran_python)
                    ${CMAKE_CURRENT_BINARY_DIR}/python_runs/figure2)
   set_tests_properties(python.interface python.figure2_example
                        PROPERTIES LABELS python ENVIRONMENT "${SIGRAN_PYTHON_ENV}" TIMEOUT 300)
+  set_tests_properties(python.figure2_example PROPERTIES FIXTURES_SETUP python_figure2_run)
+  # The headless rendering of that test's states (scripts/render_states.py, VTK under xvfb-run).
+  if(EXISTS /usr/bin/xvfb-run)
+    add_test(NAME output.render_states
+             COMMAND ${SIGRAN_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/check_render.py ${PROJECT_SOURCE_DIR}
+                     ${CMAKE_CURRENT_BINARY_DIR}/python_runs/figure2/test_100kPa/micro
+                     ${CMAKE_CURRENT_BINARY_DIR}/python_runs/rendered)
+    set_tests_properties(output.render_states PROPERTIES LABELS output FIXTURES_REQUIRED python_figure2_run
+                         TIMEOUT 300)
+  endif()
 endif()
