@@ -11,7 +11,7 @@ through LIGGGHTS's mapping, which SiGran offers as `restitution_model = "liggght
    bed with seeded random velocities and spins) are dumped from both codes; the contact sets must be the
    same and the normal force of every contact, and the summed normal contact force of every particle, must
    agree to --tolerance (default 1e-6) relative. Where the damping beats the elastic force (nanometre
-   overlaps at rest), LIGGGHTS's normal force pulls and ours is clamped at zero (physics.md): those contacts
+   overlaps at rest), LIGGGHTS's normal force pulls and ours is clamped at zero (docs/physics.md): those contacts
    are counted and ours must be zero there;
 2. times a fixed number of steps in each code on 1 and 2 threads (OpenMP here, MPI ranks for LIGGGHTS),
    --repeats times each, interleaved, and prints the medians: particle-steps per second, peak resident
@@ -45,7 +45,7 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 import liggghts_io  # noqa: E402
 
-RESTITUTION = 0.16          # about the seed's beta = 1 (physics.md)
+RESTITUTION = 0.16          # about the seed's beta = 1 (docs/physics.md)
 ROLLING_LEVER_ARM = 5e-6    # m, the seed's mu_r
 D50 = 1.01e-3               # m, the seed's median diameter: LIGGGHTS's dimensionless rolling coefficient
                             # is mu_r / R* at the median bead (R* = d50/4 between beads, d50/2 at a wall)
@@ -167,7 +167,7 @@ def force_check(sigran_bed, bed_path, work, tolerance, speed):
         magnitude = elastic + abs(along - elastic)
         if key in lig and along < 0.0:
             # Damping beats the elastic force: LIGGGHTS (limitForce off) pulls, SiGran clamps the normal
-            # force at zero (physics.md). Counted; ours must be zero (to the tolerance), and the particle
+            # force at zero (docs/physics.md). Counted; ours must be zero (to the tolerance), and the particle
             # sums take LIGGGHTS's force clamped as well.
             attractive += 1
             worst_clamped = max(worst_clamped, math.sqrt(sum(c * c for c in fo)) / magnitude if magnitude > 0 else 0.0)

@@ -193,9 +193,10 @@ INSTANTIATE_TEST_SUITE_P(Table, ContactLawCase, ::testing::ValuesIn(cases()),
                          [](const ::testing::TestParamInfo<Case>& param_info) { return param_info.param.name; });
 
 TEST(ContactLaw, TorquesOnBothSpheresConserveAngularMomentum) {
-  // contact_law.hpp's convention: T_i = -R_i (n x F_t), T_j = -R_j (n x F_t) (physics.md's printed T_j
-  // sign is wrong). About the contact point C = x_i - R_i n = x_j + R_j n the forces +-F act at C, so the
-  // total angular momentum change about any point is (x_i - C) x F + (x_j - C) x (-F) + T_i + T_j = 0.
+  // contact_law.hpp's convention: T_i = -R_i (n x F_t), T_j = -R_j (n x F_t) (docs/physics.md; the
+  // opposite sign of T_j that some statements print is wrong). About the contact point C = x_i - R_i n = x_j
+  // + R_j n the forces +-F act at C, so the total angular momentum change about any point is (x_i - C) x F +
+  // (x_j - C) x (-F) + T_i + T_j = 0.
   TangentialHistory h;
   const ContactForces out = contact_force(pair(0.5, 0.2), geometry({0, 0, 1}, {1e-3, 2e-3, 0.0}), h, kDt);
   const double ri = 1e-3, rj = 1e-3;  // R* = 0.5 mm

@@ -12,7 +12,7 @@ using namespace sigran;
 TEST(Restitution, UndampedIsElastic) { EXPECT_DOUBLE_EQ(restitution_from_damping_ratio(0.0), 1.0); }
 
 TEST(Restitution, SeedDampingGivesAboutPointOneSix) {
-  // physics.md: beta = 1 rebounds with a restitution of about 0.16.
+  // docs/physics.md: beta = 1 rebounds with a restitution of about 0.16.
   const double e = restitution_from_damping_ratio(1.0);
   EXPECT_NEAR(e, 0.16, 0.01);
 }

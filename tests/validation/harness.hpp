@@ -20,7 +20,7 @@ namespace sigran::validation {
 
 inline constexpr double kPi = std::numbers::pi;
 
-// Seed Table 1 glass beads; the box steel of physics.md (G from E and nu).
+// Seed Table 1 glass beads; the box steel of docs/physics.md (G from E and nu).
 inline Material glass() { return {"glass", 6.89e10, 2.96e10, 0.21, 2450.0}; }
 inline Material steel() { return {"steel", 2.0e11, 0.0, 0.3, 7850.0}; }
 
@@ -45,7 +45,7 @@ class SingleThread {
 
 inline double sphere_mass(double r, double rho) { return 4.0 / 3.0 * kPi * r * r * r * rho; }
 
-// E* and G* of physics.md for a pair of materials.
+// E* and G* of docs/physics.md for a pair of materials.
 inline double effective_youngs(const Material& a, const Material& b) {
   return 1.0 / ((1.0 - a.poisson_ratio * a.poisson_ratio) / a.youngs_modulus +
                 (1.0 - b.poisson_ratio * b.poisson_ratio) / b.youngs_modulus);
@@ -57,7 +57,7 @@ inline double effective_shear(const Material& a, const Material& b) {
   return 1.0 / ((2.0 - a.poisson_ratio) / shear_of(a) + (2.0 - b.poisson_ratio) / shear_of(b));
 }
 
-// Closed-form elastic Hertz impact (physics.md's E*, R*, m*; v the normal approach speed).
+// Closed-form elastic Hertz impact (docs/physics.md's E*, R*, m*; v the normal approach speed).
 struct HertzPrediction {
   double max_overlap, contact_time, max_force;
 };

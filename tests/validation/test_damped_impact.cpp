@@ -83,7 +83,7 @@ PairInput by_restitution(DampingModel model, double e) {
 }  // namespace
 
 TEST(DampedImpact, SeedDampingRatioOne) {
-  // physics.md: beta = 1 (the seed's C_n = 2 sqrt(m* K_n) dn^(1/4)) rebounds at about 0.16, whatever
+  // docs/physics.md: beta = 1 (the seed's C_n = 2 sqrt(m* K_n) dn^(1/4)) rebounds at about 0.16, whatever
   // the speed. The dimensionless oscillator of restitution.cpp gives 0.15652.
   const double predicted = restitution_from_damping_ratio(1.0);
   EXPECT_NEAR(predicted, 0.1565, 5e-4);

@@ -1,4 +1,4 @@
-// Energy books (physics.md): a closed box of spheres without friction or damping conserves total energy;
+// Energy books (docs/physics.md): a closed box of spheres without friction or damping conserves total energy;
 // with friction, rolling resistance, damping, gravity and a moving wall the books close against the
 // work put in. Also: two runs with the same thread count are bit-identical.
 #include <gtest/gtest.h>

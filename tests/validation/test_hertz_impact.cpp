@@ -100,8 +100,9 @@ void expect_hertz(const HertzRun& r, bool check_rebound) {
 
 TEST(HertzImpact, ContactTimeConstant) {
   // The issue quotes two constants. Integrating the dimensionless oscillator gives tau_c = 3.2181, so
-  // t_c = tau_c (9/16)^(1/5) (m*^2/(E*^2 R* v))^(1/5) = 2.8683 (...)^(1/5): 2.868 is right for physics.md's
-  // E*. The other number, 2.9432 = 2 (2/5) B(2/5, 1/2), is the constant of t_c = 2.9432 dn_max / v.
+  // t_c = tau_c (9/16)^(1/5) (m*^2/(E*^2 R* v))^(1/5) = 2.8683 (...)^(1/5): 2.868 is right for
+  // docs/physics.md's E*. The other number, 2.9432 = 2 (2/5) B(2/5, 1/2), is the constant of t_c = 2.9432
+  // dn_max / v.
   const double tau_c = dimensionless_contact_time();
   const double closed_form = 2.0 * std::pow(1.25, 0.4) * 0.4 * std::tgamma(0.4) * std::tgamma(0.5) / std::tgamma(0.9);
   EXPECT_NEAR(tau_c, closed_form, 1e-6);  // RK4 with h = 1e-5: far below that

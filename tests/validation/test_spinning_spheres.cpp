@@ -17,7 +17,7 @@ constexpr double kRadius = 1e-3, kDensity = 2450.0, kSpeed = 0.5;  // each spher
 
 // Sphere 0 at -x moving +x with spin w, sphere 1 at +x moving -x with spin -w. With n along x and
 // R_0 = R_1, v_rel = (v_0 - v_1) - R (w_0 + w_1) x n = (v_0 - v_1): no tangential slip whatever w is.
-// Rolling resistance stays off: it acts on w_0 - w_1 = 2w by design (physics.md) and would
+// Rolling resistance stays off: it acts on w_0 - w_1 = 2w by design (docs/physics.md) and would
 // legitimately brake these spins.
 void collide(const Vec3& w) {
   const SingleThread one_thread;

@@ -1,4 +1,4 @@
-// The complete contact law of physics.md, composed from its sub-models (one header each):
+// The complete contact law of docs/physics.md, composed from its sub-models (one header each):
 //   hertz_normal.hpp (or linear_spring_dashpot.hpp), viscous_damping.hpp, mindlin_tangential.hpp,
 //   rolling_resistance.hpp; the pair's model (contact_model.hpp) sets the stiffnesses' shape.
 // A stateless kernel: (pair parameters, contact geometry, history&) -> forces, torques and the energy
@@ -7,10 +7,10 @@
 // Conventions: n points from j (or the wall) to i; v_rel is the velocity of i's contact point relative
 // to j's; the force returned acts on i and its opposite on j. Torques: T_i = -R_i (n x F_t) and
 // T_j = -R_j (n x F_t) (both contact points sit on the segment between the centres, so the lever arms
-// -R_i n and +R_j n carry F_t and -F_t into the same sense; physics.md prints T_j with the opposite sign,
-// which would not conserve angular momentum). Sliding: when the trial spring force exceeds mu_s F_cn
-// it is scaled onto that limit and the contact transmits exactly Coulomb friction (no tangential
-// damping on top); the work of that force on the slip is booked as sliding dissipation.
+// -R_i n and +R_j n carry F_t and -F_t into the same sense; the opposite sign for T_j, which some
+// statements of the law print, would not conserve angular momentum). Sliding: when the trial spring force
+// exceeds mu_s F_cn it is scaled onto that limit and the contact transmits exactly Coulomb friction (no
+// tangential damping on top); the work of that force on the slip is booked as sliding dissipation.
 #pragma once
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Mindlin tangential spring with history (seed eq. 5), incremental form of physics.md:
+// Mindlin tangential spring with history (seed eq. 5), incremental form of docs/physics.md:
 //   k_t = 8 G* sqrt(R* dn); dF = -k_t v_t dt; the stored force is carried onto the current tangent plane
 //   every step (projected, magnitude kept) and rescaled by k_t(new)/k_t(old) when the overlap decreases,
 //   so that loading-unloading cycles of an elastic contact neither create nor destroy energy.

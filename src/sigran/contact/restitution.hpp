@@ -1,4 +1,4 @@
-// Damping ratio <-> coefficient of restitution for the damped Hertz contact of physics.md.
+// Damping ratio <-> coefficient of restitution for the damped Hertz contact of docs/physics.md.
 //
 // With F = K dn^(3/2) + 2 beta sqrt(m* K) dn^(1/4) d(dn)/dt, scaling dn by the maximum elastic
 // overlap and t by the matching contact time gives X'' = -X^(3/2) - 2 beta X^(1/4) X', which holds no

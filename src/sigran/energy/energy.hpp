@@ -1,4 +1,4 @@
-// Energy books of physics.md. Cumulative terms are integrated every step by the solver; state terms
+// Energy books of docs/physics.md. Cumulative terms are integrated every step by the solver; state terms
 // (kinetic, stored elastic) are evaluated on demand. Closure:
 //   W_b + W_g - (dE_kin + dE_el + D_slide + D_roll + D_damp),
 // reported absolute and relative to W_b + W_g (all J).
