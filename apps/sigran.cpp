@@ -442,16 +442,21 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
     tx.triaxial.confining_stress = cfg.triaxial_confining_stress;
     tx.triaxial.axial_strain = cfg.triaxial_axial_strain;
     tx.triaxial.record_interval = cfg.triaxial_record_interval;
+    const std::vector<double>& stresses = cfg.triaxial_confining_stresses;
     return run_command(
         [&] {
           const sigran::DirectShearPlan pl = sigran::plan(req.spec);
+          std::string at;
+          for (double x : stresses) at += (at.empty() ? "" : ", ") + fmt::format("{:g}", x / 1e3);
           fmt::print(stderr,
-                     "sigran: {}: triaxial compression at {:g} kPa to an axial strain of {:g}; {} particles, "
+                     "sigran: {}: triaxial compression at {} kPa to an axial strain of {:g}; {} particles, "
                      "dt = {:.3g} s -> {}\n",
-                     cfg.name, tx.triaxial.confining_stress / 1e3, tx.triaxial.axial_strain, pl.count,
-                     pl.time_step, req.directory.string());
+                     cfg.name, at, tx.triaxial.axial_strain, pl.count, pl.time_step, req.directory.string());
           if (dry_run) return 0;
-          (void)sigran::run_triaxial(tx, std::cout);
+          if (stresses.size() > 1)
+            (void)sigran::run_triaxial_series(tx, stresses, std::cout);
+          else
+            (void)sigran::run_triaxial(tx, std::cout);
           return 0;
         },
         "sigran resume " + req.directory.string(), true);

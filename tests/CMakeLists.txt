@@ -178,7 +178,8 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
 endif()
 
 # The oedometer and triaxial tests through the program: a small run each, the signs its physics must
-# show, and a stop and resume to the same bytes (cli/check_oedometer.py, cli/check_triaxial.py).
+# show, and a stop and resume to the same bytes (cli/check_oedometer.py, cli/check_triaxial.py; a triaxial
+# series with its envelope, cli/check_triaxial_series.py).
 if(EXISTS ${SIGRAN_PLOT_PYTHON})
   add_test(NAME cli.oedometer_path_and_resume
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_oedometer.py $<TARGET_FILE:sigran_cli>
@@ -188,6 +189,11 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_triaxial.py $<TARGET_FILE:sigran_cli>
                    ${PROJECT_SOURCE_DIR}/examples/triaxial_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/triaxial)
   set_tests_properties(cli.triaxial_cell_and_resume PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+  add_test(NAME cli.triaxial_series_envelope_and_resume
+           COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_triaxial_series.py
+                   $<TARGET_FILE:sigran_cli> ${PROJECT_SOURCE_DIR}/examples/triaxial_quick.toml
+                   ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/triaxial_series)
+  set_tests_properties(cli.triaxial_series_envelope_and_resume PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
   # `sigran run` stopped by SIGTERM and resumed to the same bytes (cli/check_run_resume.py): a servo bed,
   # and two tracked spheres (their trajectory file).
   add_test(NAME cli.run_stop_and_resume.servo_platen

@@ -7,11 +7,14 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <fstream>
+#include <sstream>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <ostream>
 
+#include "sigran/analysis/replicate_statistics.hpp"
 #include "sigran/io/atomic_file.hpp"
 #include "sigran/io/progress.hpp"
 #include "sigran/lab/lab_test_run.hpp"
@@ -25,6 +28,7 @@ namespace fs = std::filesystem;
 
 // "SIGRANX1": a triaxial test's checkpoint (stage_driver.hpp).
 constexpr std::uint64_t kTriaxialTag = 0x53494752414e5831ull;
+constexpr std::uint64_t kTriaxialSeriesTag = 0x53494752414e5832ull;  // its done marker only
 
 // The cell's walls in sim.walls: floor, the sides x0, x1, y0, y1, the platen.
 struct Cell {
@@ -394,6 +398,126 @@ TriaxialResult run_triaxial(const TriaxialRequest& req, std::ostream& log) {
   test.draw("plot_triaxial.py", "triaxial.png");
   log << "triaxial done in " << format_duration(wall) << "; results in " << run.directory.string() << '\n';
   return r;
+}
+
+std::vector<TriaxialRow> read_triaxial_csv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  if (!in || !std::getline(in, line) || line.rfind("axial_strain,", 0) != 0)
+    throw std::runtime_error(path.string() + ": not a triaxial.csv");
+  std::vector<TriaxialRow> rows;
+  while (std::getline(in, line)) {
+    std::array<double, 10> v{};
+    std::istringstream fields(line);
+    std::string field;
+    std::size_t k = 0;
+    for (; k < v.size() && std::getline(fields, field, ','); ++k) v[k] = std::stod(field);
+    if (k != v.size()) throw std::runtime_error(path.string() + ": a row without its 10 columns");
+    TriaxialRow r;
+    r.axial_strain = v[0], r.volumetric_strain = v[1], r.sigma_1 = v[2], r.sigma_3 = v[3], r.deviator = v[4];
+    r.height = v[6], r.length = v[7], r.width = v[8], r.time = v[9];
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+TriaxialEnvelope triaxial_envelope(const std::vector<double>& sigma_3, const std::vector<double>& ratio,
+                                   bool with_cohesion) {
+  std::vector<double> s, t;
+  for (std::size_t k = 0; k < sigma_3.size() && k < ratio.size(); ++k)
+    if (std::isfinite(ratio[k])) {
+      s.push_back(0.5 * sigma_3[k] * (ratio[k] + 1.0));
+      t.push_back(0.5 * sigma_3[k] * (ratio[k] - 1.0));
+    }
+  TriaxialEnvelope e;
+  e.points = s.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (s.size() < (with_cohesion ? 2u : 1u)) {
+    e.friction_angle_deg = e.friction_angle_se_deg = e.cohesion_pa = e.cohesion_se_pa = nan;
+    return e;
+  }
+  // The line t = a + b s as a Mohr-Coulomb envelope of (s, t): its angle atan(b) and intercept a.
+  const EnvelopeWithErrors line = fit_envelope_with_errors(s, t, with_cohesion);
+  const double deg = 180.0 / std::numbers::pi;
+  const double alpha = line.envelope.friction_angle_deg / deg, b = std::tan(alpha);
+  if (!(b > 0.0 && b < 1.0)) {
+    e.friction_angle_deg = e.friction_angle_se_deg = e.cohesion_pa = e.cohesion_se_pa = nan;
+    return e;
+  }
+  const double phi = std::asin(b), b_se = line.friction_angle_se_deg / deg / (std::cos(alpha) * std::cos(alpha));
+  e.friction_angle_deg = phi * deg;
+  e.friction_angle_se_deg = b_se / std::sqrt(1.0 - b * b) * deg;  // d phi / d b = 1 / cos(phi)
+  e.cohesion_pa = line.envelope.cohesion_pa / std::cos(phi);
+  e.cohesion_se_pa = line.cohesion_se_pa / std::cos(phi);
+  return e;
+}
+
+namespace {
+std::string envelope_json(const TriaxialEnvelope& e) {
+  return fmt::format(
+      "{{\"friction_angle_deg\": {}, \"friction_angle_se_deg\": {}, \"cohesion_pa\": {}, \"cohesion_se_pa\": {}, "
+      "\"points\": {}}}",
+      number(e.friction_angle_deg), number(e.friction_angle_se_deg), number(e.cohesion_pa), number(e.cohesion_se_pa),
+      e.points);
+}
+}  // namespace
+
+TriaxialSeriesResult run_triaxial_series(const TriaxialRequest& req, const std::vector<double>& stresses,
+                                         std::ostream& log) {
+  TriaxialSeriesResult out;
+  out.confining_stresses = stresses;
+  // The series' own directory and its one sample; each test copies that sample (SeriesRequest::sample_from).
+  LabTestRun series(req.run, "triaxial_series", kTriaxialSeriesTag, log);
+  if (series.complete_before()) return out;
+  SampleReport report;
+  (void)series.sample(report);
+  for (double stress : stresses) {
+    TriaxialRequest one = req;
+    one.run.directory = req.run.directory / ("test_" + stress_label(stress));
+    one.run.sample_from = req.run.directory;
+    one.run.resume = req.run.resume && fs::exists(one.run.directory);
+    one.run.force = true;  // the series' directory was cleared or is being resumed: its tests are its own
+    one.triaxial.confining_stress = stress;
+    log << "triaxial series: sigma_3 = " << stress / 1e3 << " kPa in " << one.run.directory.string() << '\n';
+    (void)run_triaxial(one, log);
+    // Read back, so that a test finished before a resume counts the same as one run now.
+    out.tests.push_back(analyse_triaxial(read_triaxial_csv(one.run.directory / "triaxial.csv")));
+  }
+  std::vector<double> peak, final;
+  std::string csv =
+      "sigma_3_Pa,peak_ratio,phi_peak_deg,peak_axial_strain,final_ratio,phi_final_deg,max_dilatancy,e50_Pa,"
+      "s_peak_Pa,t_peak_Pa\n";
+  for (std::size_t k = 0; k < stresses.size(); ++k) {
+    const TriaxialResult& r = out.tests[k];
+    peak.push_back(r.peak_ratio);
+    final.push_back(r.final_ratio);
+    csv += fmt::format("{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g}\n",
+                       stresses[k], r.peak_ratio, r.phi_peak_deg, r.peak_axial_strain, r.final_ratio,
+                       r.phi_final_deg, r.max_dilatancy, r.e50, 0.5 * stresses[k] * (r.peak_ratio + 1.0),
+                       0.5 * stresses[k] * (r.peak_ratio - 1.0));
+  }
+  out.peak = triaxial_envelope(stresses, peak, true);
+  out.peak_through_origin = triaxial_envelope(stresses, peak, false);
+  out.final = triaxial_envelope(stresses, final, true);
+  out.final_through_origin = triaxial_envelope(stresses, final, false);
+  write_atomically(req.run.directory / "triaxial_series.csv", {csv});
+  write_atomically(req.run.directory / "triaxial_envelope.json",
+                   {fmt::format("{{\n  \"format\": \"sigran.triaxial_series.v1\",\n  \"units\": \"Pa, degrees; "
+                                "envelope t = c' cos(phi') + s sin(phi'), s = (sigma_1 + sigma_3) / 2, t = "
+                                "(sigma_1 - sigma_3) / 2\",\n  \"peak\": {},\n  \"peak_through_origin\": {},\n  "
+                                "\"final\": {},\n  \"final_through_origin\": {},\n  \"wall_seconds\": {}\n}}\n",
+                                envelope_json(out.peak), envelope_json(out.peak_through_origin),
+                                envelope_json(out.final), envelope_json(out.final_through_origin),
+                                number(series.wall_seconds()))});
+  series.finish();
+  log << fmt::format(
+      "triaxial series: peak envelope phi' {:.2f} +- {:.2f} deg, c' {:.3g} +- {:.2g} kPa (through the origin "
+      "{:.2f} deg); final states phi' {:.2f} +- {:.2f} deg, c' {:.3g} kPa (through the origin {:.2f} deg)\n",
+      out.peak.friction_angle_deg, out.peak.friction_angle_se_deg, out.peak.cohesion_pa / 1e3,
+      out.peak.cohesion_se_pa / 1e3, out.peak_through_origin.friction_angle_deg, out.final.friction_angle_deg,
+      out.final.friction_angle_se_deg, out.final.cohesion_pa / 1e3, out.final_through_origin.friction_angle_deg);
+  series.draw("plot_triaxial.py", "triaxial_series.png");
+  return out;
 }
 
 }  // namespace sigran

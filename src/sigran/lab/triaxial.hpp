@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <iosfwd>
 #include <string>
 #include <vector>
@@ -55,5 +56,31 @@ struct TriaxialRequest {
 TriaxialResult run_triaxial(const TriaxialRequest& request, std::ostream& log);
 
 std::string triaxial_csv(const std::vector<TriaxialRow>& rows);
+// The rows of a triaxial.csv written by triaxial_csv (std::runtime_error naming the file when it is not).
+std::vector<TriaxialRow> read_triaxial_csv(const std::filesystem::path& path);
+
+// The Mohr-Coulomb envelope of triaxial states (sigma_3, sigma_1 / sigma_3): the least-squares line
+// t = c' cos(phi') + s sin(phi') through s = (sigma_1 + sigma_3) / 2, t = (sigma_1 - sigma_3) / 2, or
+// through the origin (c' = 0). Standard errors from the residual variance (0 when the fit is exact in
+// count: two points with a cohesion, one without). NaN when the points allow no angle (a slope >= 1).
+struct TriaxialEnvelope {
+  double friction_angle_deg = 0.0, friction_angle_se_deg = 0.0;
+  double cohesion_pa = 0.0, cohesion_se_pa = 0.0;
+  std::size_t points = 0;
+};
+TriaxialEnvelope triaxial_envelope(const std::vector<double>& sigma_3_pa, const std::vector<double>& ratio,
+                                   bool with_cohesion);
+
+// A series: one test per confining stress (ascending) on the one prepared sample of the run directory,
+// each in test_<stress>kPa/ as run_triaxial writes it, then triaxial_series.csv (each test's numbers) and
+// triaxial_envelope.json (the envelopes of the peaks and of the final states, with and without a
+// cohesion). Resumable like one test: the finished tests are read back, the one in progress continues.
+struct TriaxialSeriesResult {
+  std::vector<double> confining_stresses;  // Pa
+  std::vector<TriaxialResult> tests;
+  TriaxialEnvelope peak, peak_through_origin, final, final_through_origin;
+};
+TriaxialSeriesResult run_triaxial_series(const TriaxialRequest& request, const std::vector<double>& stresses,
+                                         std::ostream& log);
 
 }  // namespace sigran

@@ -435,11 +435,23 @@ void read_triaxial(const TableReader& top, const TableReader& box, ShearSeriesCo
   }
   if (!top.has("triaxial")) top.fail("triaxial", "a triaxial test needs [triaxial] confining_stress = ...");
   const TableReader t = top.table("triaxial", kTriaxialKeys);
-  c.triaxial_confining_stress = t.get<double>("confining_stress");
-  t.require("confining_stress",
-            std::isfinite(c.triaxial_confining_stress) && c.triaxial_confining_stress > 0.0 &&
-                c.triaxial_confining_stress < 1e9,
-            "must be positive and below 1e9 (Pa)");
+  // One stress (one test) or a list (a series with its envelope).
+  if (t.raw().get("confining_stress") && t.raw().get("confining_stress")->is_array()) {
+    c.triaxial_confining_stresses = t.get<std::vector<double>>("confining_stress");
+    t.require("confining_stress",
+              c.triaxial_confining_stresses.size() >= 1 && c.triaxial_confining_stresses.size() <= 20,
+              "must be a stress or a list of 1 to 20 stresses (Pa)");
+  } else {
+    c.triaxial_confining_stresses = {t.get<double>("confining_stress")};
+  }
+  for (std::size_t k = 0; k < c.triaxial_confining_stresses.size(); ++k) {
+    const double x = c.triaxial_confining_stresses[k];
+    t.require("confining_stress", std::isfinite(x) && x > 0.0 && x < 1e9, "must be positive and below 1e9 (Pa)");
+    if (k > 0)
+      t.require("confining_stress", x > c.triaxial_confining_stresses[k - 1],
+                "must ascend (each stress once): the series' tests run in that order");
+  }
+  c.triaxial_confining_stress = c.triaxial_confining_stresses.front();
   c.triaxial_axial_strain = t.get<double>("axial_strain", c.triaxial_axial_strain);
   t.require("axial_strain", c.triaxial_axial_strain > 0.0 && c.triaxial_axial_strain <= 0.5,
             "must lie in (0, 0.5] (the axial strain the compression ends at)");

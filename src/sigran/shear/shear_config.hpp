@@ -28,8 +28,9 @@ struct ShearSeriesConfig {
   std::vector<double> normal_stresses;  // Pa, in the order given (direct shear)
   std::vector<double> oedometer_stresses;  // Pa, the oedometer's load path in order
   // The triaxial test's (lab/triaxial.hpp, TriaxialSpec): sigma_3 (Pa), the final axial strain, the axial
-  // strain between rows.
+  // strain between rows; several confining stresses make a series with its envelope (ascending).
   double triaxial_confining_stress = 100e3, triaxial_axial_strain = 0.15, triaxial_record_interval = 1e-3;
+  std::vector<double> triaxial_confining_stresses;  // Pa: triaxial.confining_stress, a stress or a list
   std::string output_directory;         // "runs/<stem>" unless given
   int threads = 0;                      // 0: OpenMP's default
   int replicates = 1;                   // samples from seeds seed, seed + 1, ...: one series each
