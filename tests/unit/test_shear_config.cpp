@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "sigran/contact/restitution.hpp"
+#include "sigran/shear/direct_shear.hpp"
 #include "sigran/shear/shear_config.hpp"
 
 using namespace sigran;
@@ -304,6 +306,26 @@ TEST(ShearConfig, LinearContactsTakeTheirStiffnesses) {
   EXPECT_NEAR(p.time_step, 0.2 * std::sqrt(m_min / 4e5), 1e-12 * p.time_step);
 }
 
+// The damping keys of scenarios (io/contact_keys.hpp) in a test file: a restitution through either
+// mapping sets the pairs' damping ratios as a scenario's would.
+TEST(ShearConfig, RestitutionSetsTheDampingAsInAScenario) {
+  const ShearSeriesConfig hertz = load_shear_config(example("direct_shear_quick.toml"), {"contact.restitution=0.5"});
+  EXPECT_EQ(hertz.spec.damping_model, DampingModel::RestitutionHertz);
+  EXPECT_EQ(hertz.spec.restitution, 0.5);
+  Simulation sim;
+  sim.pairs = PairTable({hertz.spec.grain, hertz.spec.wall});  // grain 0, wall 1, as the box builds it
+  set_contacts(sim, hertz.spec, hertz.spec.sliding_friction);
+  EXPECT_NEAR(sim.pairs(0, 0).damping_ratio_normal, damping_ratio_from_restitution(0.5), 1e-15);
+  EXPECT_NEAR(sim.pairs(0, 1).damping_ratio_tangential, damping_ratio_from_restitution(0.5), 1e-15);
+  const ShearSeriesConfig liggghts = load_shear_config(
+      example("direct_shear_quick.toml"), {"contact.restitution=0.5", "contact.restitution_model=\"liggghts\""});
+  EXPECT_EQ(liggghts.spec.damping_model, DampingModel::RestitutionLiggghts);
+  // Without either key, the seed's damping ratio 1.
+  const ShearSeriesConfig plain = load_shear_config(example("direct_shear_quick.toml"), {});
+  EXPECT_EQ(plain.spec.damping_model, DampingModel::DampingRatio);
+  EXPECT_EQ(plain.spec.damping_ratio, 1.0);
+}
+
 struct BadShearInput {
   std::string name, text;
   std::vector<std::string> overrides;
@@ -344,6 +366,26 @@ INSTANTIATE_TEST_SUITE_P(
                       {},
                       "bad.toml:4: key 'consolidation.max_steps': ",
                       "needs shear.max_steps too"},
+        BadShearInput{"RestitutionAndDampingRatio",
+                      kHead + "[contact]\ndamping_ratio = 0.5\nrestitution = 0.5\n",
+                      {},
+                      "bad.toml:5: key 'contact.restitution': ",
+                      "exactly one of damping_ratio and restitution"},
+        BadShearInput{"RestitutionModelWithoutRestitution",
+                      kHead + "[contact]\nrestitution_model = \"liggghts\"\n",
+                      {},
+                      "bad.toml:4: key 'contact.restitution_model': ",
+                      "only used with restitution"},
+        BadShearInput{"RestitutionOutOfRange",
+                      kHead + "[contact]\nrestitution = 1.5\n",
+                      {},
+                      "bad.toml:4: key 'contact.restitution': ",
+                      "(0, 1]"},
+        BadShearInput{"LinearRestitutionOverdamped",
+                      kHead + "[contact]\nmodel = \"linear\"\nnormal_stiffness = 1e5\nrestitution = 0.1\n",
+                      {},
+                      "bad.toml:6: key 'contact.restitution': ",
+                      "exp(-2)"},
         BadShearInput{"WrongKind",
                       "[test]\nkind = \"shear_box\"\n",
                       {},

@@ -18,6 +18,7 @@
 #include "sigran/contact/contact_model.hpp"
 #include "sigran/contact/linear_spring_dashpot.hpp"
 #include "sigran/core/generate.hpp"
+#include "sigran/io/contact_keys.hpp"
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -330,29 +331,7 @@ void read_interactions(const TableReader& top, Simulation& sim) {
     t.require("sliding_friction", in.sliding_friction >= 0.0, "must not be negative");
     in.rolling_friction = t.get<double>("rolling_friction", 0.0);
     t.require("rolling_friction", in.rolling_friction >= 0.0, "must not be negative (m, a lever arm)");
-    const bool by_beta = t.has("damping_ratio"), by_e = t.has("restitution");
-    if (by_beta == by_e) t.fail(by_beta ? "restitution" : "damping_ratio", "give exactly one of damping_ratio and restitution");
-    if (by_beta) {
-      refuse_keys(t, {"restitution_model"}, "only used with restitution");
-      in.damping = DampingModel::DampingRatio;
-      in.damping_ratio = t.get<double>("damping_ratio");
-      t.require("damping_ratio", in.damping_ratio >= 0.0, "must not be negative");
-      if (linear) t.require("damping_ratio", in.damping_ratio < 1.0, "must be below 1 with the linear model");
-    } else {
-      in.restitution = t.get<double>("restitution");
-      t.require("restitution", in.restitution > 0.0 && in.restitution <= 1.0, "must lie in (0, 1]");
-      if (linear)
-        t.require("restitution", in.restitution > linear::kSmallestRestitution,
-                  "must exceed exp(-2) = 0.135 with the linear model (below, its no-tension dashpot is "
-                  "overdamped: give damping_ratio)");
-      const auto mapping = t.get<std::string>("restitution_model", "hertz");
-      if (mapping == "hertz")
-        in.damping = DampingModel::RestitutionHertz;
-      else if (mapping == "liggghts")
-        in.damping = DampingModel::RestitutionLiggghts;
-      else
-        t.fail("restitution_model", "must be \"hertz\" or \"liggghts\", got \"" + mapping + "\"");
-    }
+    read_damping_keys(t, in, true);
     sim.pairs.set(ab[0], ab[1], in);
   }
   // Every pair that can touch needs its parameters stated: an unlisted pair would silently be

@@ -147,7 +147,9 @@ void set_contacts(Simulation& sim, const DirectShearSpec& s, double grain_fricti
   PairInput grains;
   grains.sliding_friction = grain_friction;
   grains.rolling_friction = s.rolling_friction;
+  grains.damping = s.damping_model;
   grains.damping_ratio = s.damping_ratio;
+  grains.restitution = s.restitution;
   grains.model = s.contact_model;
   grains.normal_stiffness = s.normal_stiffness;
   grains.tangential_stiffness = s.tangential_stiffness;

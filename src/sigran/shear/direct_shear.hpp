@@ -38,7 +38,11 @@ struct DirectShearSpec {
   Material wall{"steel", 2.0e11, 0.0, 0.3, 7850.0};
   double sliding_friction = 0.2, wall_friction = 0.3;
   double rolling_friction = 5e-6;  // m
+  // The contact damping of both pairs: a damping ratio (the seed's beta = 1), or a restitution through a
+  // mapping (DampingModel, contact/restitution.hpp).
+  DampingModel damping_model = DampingModel::DampingRatio;
   double damping_ratio = 1.0;
+  double restitution = 1.0;
   // The contact model of both pairs (contact/contact_model.hpp); the linear model's stiffnesses (N/m):
   // grain-grain, and grain-wall (0: the grains'); tangential 0: 2/7 of the normal one.
   ContactModel contact_model = ContactModel::HertzMindlin;

@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "sigran/contact/contact_model.hpp"
+#include "sigran/io/contact_keys.hpp"
 
 namespace sigran {
 
@@ -30,8 +31,8 @@ constexpr std::string_view kBoxKeys[] = {"length", "width", "lower_height", "per
                                          "wall_thickness"};
 constexpr std::string_view kMaterialKeys[] = {"youngs_modulus", "shear_modulus", "poisson_ratio", "density"};
 constexpr std::string_view kContactKeys[] = {
-    "sliding_friction", "wall_friction",        "rolling_friction",
-    "damping_ratio",    "damping_integration",  "model",
+    "sliding_friction", "wall_friction",        "rolling_friction",      "damping_ratio",
+    "restitution",      "restitution_model",    "damping_integration",   "model",
     "normal_stiffness", "tangential_stiffness", "wall_normal_stiffness"};
 constexpr std::string_view kSampleKeys[] = {"sizes",
                                             "size_scale",
@@ -189,7 +190,6 @@ void read_contact(const TableReader& t, DirectShearSpec& s) {
   non_negative(t, "sliding_friction", s.sliding_friction, "must not be negative (grain-grain mu_s)");
   non_negative(t, "wall_friction", s.wall_friction, "must not be negative (grain-wall mu_s)");
   non_negative(t, "rolling_friction", s.rolling_friction, "must not be negative (m, a lever arm)");
-  non_negative(t, "damping_ratio", s.damping_ratio, "must not be negative (beta)");
   const bool implicit = s.damping_integration == Simulation::DampingIntegration::Implicit;
   const auto scheme = t.get<std::string>("damping_integration", implicit ? "implicit" : "explicit");
   if (scheme == "implicit")
@@ -210,15 +210,26 @@ void read_contact(const TableReader& t, DirectShearSpec& s) {
                  "must not be negative (N/m; 0: 2/7 of normal)");
     non_negative(t, "wall_normal_stiffness", s.wall_normal_stiffness,
                  "must not be negative (N/m; 0: normal_stiffness)");
-    t.require(
-        "damping_ratio", s.damping_ratio < 1.0,
-        "must be below 1 with the linear model (its no-tension dashpot is overdamped from 1; the default 1 "
-        "is the seed's Hertz damping): give contact.damping_ratio");
   } else {
     for (const char* key : {"normal_stiffness", "tangential_stiffness", "wall_normal_stiffness"})
       if (t.has(key))
         t.fail(key, "only used with model = \"linear\" (Hertz-Mindlin's stiffness comes from [grain])");
   }
+  // The damping: the scenario's keys and rules (io/contact_keys.hpp), the seed's beta = 1 by default.
+  PairInput damping;
+  damping.model = s.contact_model;
+  damping.damping = s.damping_model;
+  damping.damping_ratio = s.damping_ratio;
+  damping.restitution = s.restitution;
+  read_damping_keys(t, damping, false);
+  s.damping_model = damping.damping;
+  s.damping_ratio = damping.damping_ratio;
+  s.restitution = damping.restitution;
+  if (s.contact_model == ContactModel::LinearSpringDashpot)
+    t.require(
+        "damping_ratio", s.damping_model != DampingModel::DampingRatio || s.damping_ratio < 1.0,
+        "must be below 1 with the linear model (its no-tension dashpot is overdamped from 1; the default 1 "
+        "is the seed's Hertz damping): give contact.damping_ratio or contact.restitution");
 }
 
 void read_sizes(const TableReader& t, DirectShearSpec& s) {

@@ -1,0 +1,47 @@
+// The damping keys of a contact's configuration (see contact_keys.hpp).
+#include "sigran/io/contact_keys.hpp"
+
+#include <string>
+
+#include "sigran/contact/linear_spring_dashpot.hpp"
+
+namespace sigran {
+
+void read_damping_keys(const TableReader& t, PairInput& in, bool required) {
+  const bool linear = in.model == ContactModel::LinearSpringDashpot;
+  const bool by_beta = t.has("damping_ratio"), by_e = t.has("restitution");
+  if (by_beta && by_e) t.fail("restitution", "give exactly one of damping_ratio and restitution");
+  if (!by_beta && !by_e) {
+    if (required) t.fail("damping_ratio", "give exactly one of damping_ratio and restitution");
+    if (t.has("restitution_model")) t.fail("restitution_model", "only used with restitution");
+    return;
+  }
+  if (by_beta) {
+    if (t.has("restitution_model")) t.fail("restitution_model", "only used with restitution");
+    in.damping = DampingModel::DampingRatio;
+    in.damping_ratio = t.get<double>("damping_ratio");
+    t.require("damping_ratio", in.damping_ratio >= 0.0, "must not be negative");
+    if (linear) t.require("damping_ratio", in.damping_ratio < 1.0, "must be below 1 with the linear model");
+    return;
+  }
+  in.restitution = t.get<double>("restitution");
+  t.require("restitution", in.restitution > 0.0 && in.restitution <= 1.0, "must lie in (0, 1]");
+  if (linear) {
+    t.require("restitution", in.restitution > linear::kSmallestRestitution,
+              "must exceed exp(-2) = 0.135 with the linear model (below, its no-tension dashpot is "
+              "overdamped: give damping_ratio)");
+    if (t.has("restitution_model"))
+      t.fail("restitution_model", "the linear model maps restitution exactly (its own dashpot)");
+    in.damping = DampingModel::RestitutionHertz;  // the linear row maps any restitution exactly
+    return;
+  }
+  const auto mapping = t.get<std::string>("restitution_model", "hertz");
+  if (mapping == "hertz")
+    in.damping = DampingModel::RestitutionHertz;
+  else if (mapping == "liggghts")
+    in.damping = DampingModel::RestitutionLiggghts;
+  else
+    t.fail("restitution_model", "must be \"hertz\" or \"liggghts\", got \"" + mapping + "\"");
+}
+
+}  // namespace sigran
