@@ -306,6 +306,20 @@ TEST(ShearConfig, LinearContactsTakeTheirStiffnesses) {
   EXPECT_NEAR(p.time_step, 0.2 * std::sqrt(m_min / 4e5), 1e-12 * p.time_step);
 }
 
+// A proportional servo's gain given in physical units (m/s per N, as a scene's servo wall) is the one the
+// platen's controller uses; without it, the gain follows from the response time.
+TEST(ShearConfig, ProportionalServoTakesAGainInPhysicalUnits) {
+  const ShearSeriesConfig c =
+      load_shear_config(example("direct_shear_quick.toml"),
+                        {"consolidation.servo=\"proportional\"", "consolidation.gain=2.5e-4"});
+  EXPECT_EQ(c.spec.servo_gain, 2.5e-4);
+  Simulation sim;
+  sim.pairs = PairTable({c.spec.grain, c.spec.wall});
+  const auto servo = std::dynamic_pointer_cast<ForceServo>(platen_servo(sim, c.spec, 100e3, 0.02, 0.01));
+  ASSERT_TRUE(servo);
+  EXPECT_EQ(servo->gain(), 2.5e-4);
+}
+
 // The damping keys of scenarios (io/contact_keys.hpp) in a test file: a restitution through either
 // mapping sets the pairs' damping ratios as a scenario's would.
 TEST(ShearConfig, RestitutionSetsTheDampingAsInAScenario) {
@@ -386,6 +400,16 @@ INSTANTIATE_TEST_SUITE_P(
                       {},
                       "bad.toml:6: key 'contact.restitution': ",
                       "exp(-2)"},
+        BadShearInput{"GainWithTheStiffnessServo",
+                      kHead + "[consolidation]\ngain = 1e-3\n",
+                      {},
+                      "bad.toml:4: key 'consolidation.gain': ",
+                      "applies to servo = \"proportional\" only"},
+        BadShearInput{"NegativeGain",
+                      kHead + "[consolidation]\nservo = \"proportional\"\ngain = -1e-3\n",
+                      {},
+                      "bad.toml:5: key 'consolidation.gain': ",
+                      "m/s of platen speed per N"},
         BadShearInput{"WrongKind",
                       "[test]\nkind = \"shear_box\"\n",
                       {},

@@ -49,6 +49,7 @@ class ForceServo final : public WallController {
   Vec3 velocity(const Wall& wall, double time, double dt) override;
   void save(BinaryWriter& out) const override;
   double target_force() const { return target_force_; }
+  double gain() const { return gain_; }  // m/s per N
   double filtered_load() const { return filtered_load_; }
 
  private:

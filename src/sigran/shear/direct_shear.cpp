@@ -195,7 +195,7 @@ std::shared_ptr<WallController> platen_servo(const Simulation& sim, const Direct
   // The gain gives a response time of servo_response_steps steps; the speed cap defaults to the shear
   // velocity (dilation is slower than that).
   const double response = s.servo_response_steps * pl.time_step;  // s
-  const double gain = 1.0 / (stiffness * response);
+  const double gain = s.servo_gain > 0.0 ? s.servo_gain : 1.0 / (stiffness * response);
   return std::make_shared<ForceServo>(target_force, gain, platen_cap, s.servo_filter_steps, 4.0 * response);
 }
 

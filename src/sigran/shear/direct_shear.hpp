@@ -66,6 +66,9 @@ struct DirectShearSpec {
   ServoKind servo = ServoKind::Stiffness;
   double servo_response_steps = 1600;  // proportional servo: response time in time steps
   double servo_filter_steps = 400;     // proportional servo: smoothing of the measured load, steps
+  // proportional servo: its gain in physical units, m/s of platen speed per N of force error (as a scene's
+  // servo wall has it); 0: from the response time, 1 / (bed stiffness estimate x response_steps dt).
+  double servo_gain = 0.0;
   int servo_update_steps = 1;          // paper servo: time steps per eq. 7 update (1: every step, literal)
   double servo_response_periods = 1.5;  // stiffness servo: response time in periods sqrt(sample mass / K)
   double servo_touch_fraction = 0.3;    // stiffness servo: at the cap until the bed carries this share

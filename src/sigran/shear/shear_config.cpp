@@ -46,8 +46,8 @@ constexpr std::string_view kSampleKeys[] = {"sizes",
                                             "max_layer_time"};
 constexpr std::string_view kSizesKeys[] = {"diameters", "passing", "basis"};
 constexpr std::string_view kConsolidationKeys[] = {
-    "servo",        "response_steps", "filter_steps",     "tolerance",      "max_speed",
-    "update_steps", "max_steps",      "response_periods", "touch_fraction", "integral_from"};
+    "servo",     "response_steps",   "filter_steps",   "tolerance",     "max_speed", "update_steps",
+    "max_steps", "response_periods", "touch_fraction", "integral_from", "gain"};
 constexpr std::string_view kShearKeys[] = {"displacement",
                                            "inertial_number",
                                            "velocity",
@@ -312,6 +312,12 @@ void read_consolidation(const TableReader& t, DirectShearSpec& s) {
     t.require(key, !t.has(key) || s.servo == ServoKind::Stiffness, "applies to servo = \"stiffness\" only");
   }
   positive(t, "response_steps", s.servo_response_steps, "time steps");
+  if (t.has("gain")) {
+    s.servo_gain = t.get<double>("gain");
+    t.require("gain", std::isfinite(s.servo_gain) && s.servo_gain > 0.0 && s.servo_gain < 1e6,
+              "must be positive and below 1e6 (m/s of platen speed per N of force error)");
+    t.require("gain", s.servo == ServoKind::Proportional, "applies to servo = \"proportional\" only");
+  }
   s.servo_filter_steps = t.get<double>("filter_steps", s.servo_filter_steps);
   t.require("filter_steps", s.servo_filter_steps >= 1.0, "must be at least 1 (time steps; 1 = no smoothing)");
   const auto update_steps = t.get<std::int64_t>("update_steps", s.servo_update_steps);
