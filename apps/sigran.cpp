@@ -21,6 +21,7 @@
 
 #include "sigran/analysis/direct_shear_analysis.hpp"
 #include "sigran/io/progress.hpp"
+#include "sigran/lab/lab_replicates.hpp"
 #include "sigran/lab/oedometer.hpp"
 #include "sigran/lab/triaxial.hpp"
 #include "sigran/scene/run_output.hpp"
@@ -239,6 +240,25 @@ int shear_replicates(const std::string& file, const sigran::ShearSeriesConfig& c
   req.plot_script = find_plot_script(program);
   req.stop_requested = [] { return g_stop_signal.load(std::memory_order_relaxed) != 0; };
   stop_on_signals();
+  if (cfg.kind == "oedometer" || cfg.kind == "triaxial") {
+    sigran::LabReplicatesRequest lab;
+    lab.run = req;
+    lab.kind = cfg.kind;
+    lab.stresses = cfg.triaxial_confining_stresses;
+    return run_command(
+        [&] {
+          const sigran::DirectShearPlan pl = sigran::plan(cfg.spec);
+          fmt::print(stderr,
+                     "sigran: {}: {} replicates of the {} test ({} particles each), {} at a time on {} "
+                     "thread{} each -> {}\n",
+                     cfg.name, cfg.replicates, cfg.kind, pl.count, req.jobs, req.threads_per_job,
+                     req.threads_per_job == 1 ? "" : "s", req.directory.string());
+          if (dry_run) return 0;
+          (void)sigran::run_lab_replicates(lab, std::cout);
+          return 0;
+        },
+        "sigran resume " + req.directory.string());
+  }
   return run_command(
       [&] {
         const sigran::SeriesEstimate est = sigran::estimate_series(

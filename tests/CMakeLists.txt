@@ -189,6 +189,13 @@ if(EXISTS ${SIGRAN_PLOT_PYTHON})
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_triaxial.py $<TARGET_FILE:sigran_cli>
                    ${PROJECT_SOURCE_DIR}/examples/triaxial_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/triaxial)
   set_tests_properties(cli.triaxial_cell_and_resume PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+  foreach(kind oedometer triaxial)
+    add_test(NAME cli.lab_replicates.${kind}
+             COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_lab_replicates.py $<TARGET_FILE:sigran_cli>
+                     ${PROJECT_SOURCE_DIR}/examples/${kind}_quick.toml ${CMAKE_CURRENT_BINARY_DIR}/cli_runs/lab_replicates_${kind}
+                     ${kind})
+    set_tests_properties(cli.lab_replicates.${kind} PROPERTIES TIMEOUT 900 ENVIRONMENT "OMP_NUM_THREADS=1")
+  endforeach()
   add_test(NAME cli.triaxial_series_envelope_and_resume
            COMMAND ${SIGRAN_PLOT_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_triaxial_series.py
                    $<TARGET_FILE:sigran_cli> ${PROJECT_SOURCE_DIR}/examples/triaxial_quick.toml

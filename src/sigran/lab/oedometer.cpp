@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "sigran/io/atomic_file.hpp"
+#include "sigran/io/csv_reader.hpp"
 #include "sigran/io/progress.hpp"
 #include "sigran/lab/lab_test_run.hpp"
 #include "sigran/stage/stage_driver.hpp"
@@ -214,6 +215,17 @@ std::string oedometer_csv(const std::vector<OedometerRow>& rows) {
     s += fmt::format("{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{},{:.10g}\n", r.target_stress, r.stress,
                      r.height, r.solid_fraction, r.void_ratio, r.strain, r.steps, r.time);
   return s;
+}
+
+std::vector<OedometerRow> read_oedometer_csv(const std::filesystem::path& path) {
+  std::vector<OedometerRow> rows;
+  for (const std::vector<double>& v : read_numeric_csv(path, "target_stress_Pa,stress_Pa,", 8)) {
+    OedometerRow r;
+    r.target_stress = v[0], r.stress = v[1], r.height = v[2], r.solid_fraction = v[3], r.void_ratio = v[4];
+    r.strain = v[5], r.steps = static_cast<std::uint64_t>(v[6]), r.time = v[7];
+    rows.push_back(r);
+  }
+  return rows;
 }
 
 OedometerResult run_oedometer(const OedometerRequest& req, std::ostream& log) {

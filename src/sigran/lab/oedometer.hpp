@@ -49,5 +49,7 @@ struct OedometerRequest {
 OedometerResult run_oedometer(const OedometerRequest& request, std::ostream& log);
 
 std::string oedometer_csv(const std::vector<OedometerRow>& rows);
+// The rows of an oedometer.csv written by oedometer_csv (std::runtime_error naming the file otherwise).
+std::vector<OedometerRow> read_oedometer_csv(const std::filesystem::path& path);
 
 }  // namespace sigran

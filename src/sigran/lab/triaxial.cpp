@@ -7,8 +7,6 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
-#include <fstream>
-#include <sstream>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -16,6 +14,7 @@
 
 #include "sigran/analysis/replicate_statistics.hpp"
 #include "sigran/io/atomic_file.hpp"
+#include "sigran/io/csv_reader.hpp"
 #include "sigran/io/progress.hpp"
 #include "sigran/lab/lab_test_run.hpp"
 #include "sigran/stage/stage_driver.hpp"
@@ -401,18 +400,8 @@ TriaxialResult run_triaxial(const TriaxialRequest& req, std::ostream& log) {
 }
 
 std::vector<TriaxialRow> read_triaxial_csv(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::string line;
-  if (!in || !std::getline(in, line) || line.rfind("axial_strain,", 0) != 0)
-    throw std::runtime_error(path.string() + ": not a triaxial.csv");
   std::vector<TriaxialRow> rows;
-  while (std::getline(in, line)) {
-    std::array<double, 10> v{};
-    std::istringstream fields(line);
-    std::string field;
-    std::size_t k = 0;
-    for (; k < v.size() && std::getline(fields, field, ','); ++k) v[k] = std::stod(field);
-    if (k != v.size()) throw std::runtime_error(path.string() + ": a row without its 10 columns");
+  for (const std::vector<double>& v : read_numeric_csv(path, "axial_strain,volumetric_strain,", 10)) {
     TriaxialRow r;
     r.axial_strain = v[0], r.volumetric_strain = v[1], r.sigma_1 = v[2], r.sigma_3 = v[3], r.deviator = v[4];
     r.height = v[6], r.length = v[7], r.width = v[8], r.time = v[9];

@@ -440,8 +440,6 @@ void read_oedometer(const TableReader& top, ShearSeriesConfig& c) {
       t.require("stresses", x != c.oedometer_stresses[k - 1],
                 "element " + std::to_string(k) + " repeats the stress before it (each step must change the load)");
   }
-  if (c.replicates > 1)
-    top.fail("test", "an oedometer test runs one sample: test.replicates must be 1");
 }
 
 // A triaxial test (test.kind = "triaxial"): its confining stress and how far it compresses.
@@ -478,7 +476,6 @@ void read_triaxial(const TableReader& top, const TableReader& box, ShearSeriesCo
             "must be positive and at most a tenth of axial_strain (of axial strain between rows)");
   if (c.spec.periodic_width)
     box.fail("periodic_width", "a triaxial cell needs its four side walls: periodic_width = false");
-  if (c.replicates > 1) top.fail("test", "a triaxial test runs one sample: test.replicates must be 1");
 }
 
 ShearSeriesConfig build(toml::table root, const std::string& file,
