@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -124,10 +125,22 @@ PYBIND11_MODULE(_sigran, m) {
       .def(
           "run",
           [](Simulation& s, std::uint64_t steps) {
-            py::gil_scoped_release unlocked;
-            s.run(steps);
+            // In chunks, the interpreter unlocked within each; Ctrl-C (or any pending signal) stops the
+            // run between two chunks with the state complete.
+            constexpr std::uint64_t kChunk = 2000;
+            for (std::uint64_t done = 0; done < steps;) {
+              const std::uint64_t n = std::min(kChunk, steps - done);
+              {
+                py::gil_scoped_release unlocked;
+                s.run(n);
+              }
+              done += n;
+              if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+            }
           },
-          py::arg("steps"), "Advances the given number of steps.")
+          py::arg("steps"),
+          "Advances the given number of steps (Ctrl-C stops it between chunks of 2000 steps). A simulation "
+          "is not to be used from two Python threads at once.")
       .def(
           "run_while",
           [](Simulation& s, std::uint64_t max_steps,

@@ -12,10 +12,11 @@ import csv
 import json
 import math
 import os
-import shutil
 import statistics
 import subprocess
 import sys
+
+from lab_check import LabCheck
 
 SETS = {
     "oedometer": ["box.width=0.01", "grain.youngs_modulus=5e8", "box.length=0.02", "box.lower_height=0.006",
@@ -25,20 +26,13 @@ SETS = {
 }
 
 
-def fail(message):
-    print(f"check_lab_replicates: {message}", file=sys.stderr)
-    sys.exit(1)
-
-
 def main():
     sigran, config, work, kind = sys.argv[1:5]
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
-    env = dict(os.environ, OMP_NUM_THREADS="1")
+    check = LabCheck("check_lab_replicates", SETS[kind])
+    fail = check.fail
+    env = check.start(work)
     out = os.path.join(work, "run")
-    cmd = [sigran, "test", config, "--replicates", "2", "--jobs", "2", "--threads", "1", "--out", out, "--quiet"]
-    for s in SETS[kind]:
-        cmd += ["--set", s]
+    cmd = check.command(sigran, config, out, ["--replicates", "2", "--jobs", "2", "--quiet"])
     r = subprocess.run(cmd, env=env, capture_output=True, text=True)
     if r.returncode != 0:
         fail(f"run: exit {r.returncode}\n{r.stdout}{r.stderr}")

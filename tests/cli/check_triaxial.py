@@ -16,60 +16,47 @@ import csv
 import json
 import math
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
 
+from lab_check import LabCheck
+
 SETS = ["box.length=0.012", "box.width=0.012", "box.lower_height=0.018", "sample.height=0.012",
         "sample.size_scale=1.0", "grain.youngs_modulus=5e8", "triaxial.axial_strain=0.04"]
+CHECK = LabCheck("check_triaxial", SETS)
 
 
-def fail(message):
-    print(f"check_triaxial: {message}", file=sys.stderr)
-    sys.exit(1)
-
-
-def command(sigran, config, out, extra=()):
-    cmd = [sigran, "test", config, "--threads", "1", "--out", out]
-    for s in SETS:
-        cmd += ["--set", s]
-    return cmd + list(extra)
 
 
 def main():
     sigran, config, work = sys.argv[1], sys.argv[2], sys.argv[3]
-    shutil.rmtree(work, ignore_errors=True)
-    os.makedirs(work)
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    ref = os.path.join(work, "uninterrupted")
-    r = subprocess.run(command(sigran, config, ref, ["--quiet"]), env=env, capture_output=True, text=True)
-    if r.returncode != 0:
-        fail(f"run: exit {r.returncode}\n{r.stderr}")
+    env = CHECK.start(work)
+    ref = CHECK.reference(sigran, config, work, env)
     iso = list(csv.DictReader(open(os.path.join(ref, "triaxial_consolidation.csv"))))
     for w in iso[-2:]:
         for k in ["platen_Pa", "x0_Pa", "x1_Pa", "y0_Pa", "y1_Pa"]:
             if abs(float(w[k]) / 1e5 - 1) > 0.01:
-                fail(f"isotropic stage: {k} {w[k]} in a window that counted as held")
+                CHECK.fail(f"isotropic stage: {k} {w[k]} in a window that counted as held")
     rows = list(csv.DictReader(open(os.path.join(ref, "triaxial.csv"))))
     if len(rows) != 41:
-        fail(f"{len(rows)} rows, expected 41 (0 to 4 % every 0.1 %)")
+        CHECK.fail(f"{len(rows)} rows, expected 41 (0 to 4 % every 0.1 %)")
     for row in rows[1:]:
         if abs(float(row["sigma_3_Pa"]) / 1e5 - 1) > 0.02:
-            fail(f"sigma_3 {row['sigma_3_Pa']} Pa at eps_a {row['axial_strain']}")
+            CHECK.fail(f"sigma_3 {row['sigma_3_Pa']} Pa at eps_a {row['axial_strain']}")
     ratio = [float(x["stress_ratio"]) for x in rows]
     if abs(ratio[0] - 1) > 0.02 or max(ratio) < 1.8:
-        fail(f"stress ratio from {ratio[0]} to at most {max(ratio)}")
+        CHECK.fail(f"stress ratio from {ratio[0]} to at most {max(ratio)}")
     if not float(rows[5]["volumetric_strain"]) > 0:
-        fail(f"no contraction at the start: eps_v {rows[5]['volumetric_strain']} at eps_a {rows[5]['axial_strain']}")
+        CHECK.fail(f"no contraction at the start: eps_v {rows[5]['volumetric_strain']} at eps_a {rows[5]['axial_strain']}")
     summary = json.load(open(os.path.join(ref, "triaxial.json")))
     for k in ["phi_peak_deg", "phi_final_deg", "max_dilatancy", "e50_pa"]:
         if summary[k] is None or not math.isfinite(summary[k]):
-            fail(f"triaxial.json: {k} is {summary[k]}")
+            CHECK.fail(f"triaxial.json: {k} is {summary[k]}")
 
     stopped = os.path.join(work, "sigterm")
-    p = subprocess.Popen(command(sigran, config, stopped, ["--checkpoint-minutes", "0.001"]), env=env,
+    p = subprocess.Popen(CHECK.command(sigran, config, stopped, ["--checkpoint-minutes", "0.001"]), env=env,
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     err = ""
     for line in p.stderr:
@@ -80,14 +67,11 @@ def main():
             break
     out, rest = p.communicate(timeout=600)
     if p.returncode != 128 + signal.SIGTERM:
-        fail(f"SIGTERM: exit {p.returncode}, expected {128 + signal.SIGTERM}\n{err + rest}")
+        CHECK.fail(f"SIGTERM: exit {p.returncode}, expected {128 + signal.SIGTERM}\n{err + rest}")
     r = subprocess.run([sigran, "resume", stopped, "--quiet"], env=env, capture_output=True, text=True)
     if r.returncode != 0 or "triaxial: resuming from" not in r.stdout:
-        fail(f"resume: exit {r.returncode}\n{r.stdout}{r.stderr}")
-    for f in ["triaxial.csv", "triaxial_consolidation.csv"]:
-        with open(os.path.join(ref, f), "rb") as a, open(os.path.join(stopped, f), "rb") as b:
-            if a.read() != b.read():
-                fail(f"{f} differs between the uninterrupted and the resumed run")
+        CHECK.fail(f"resume: exit {r.returncode}\n{r.stdout}{r.stderr}")
+    CHECK.same_bytes(ref, stopped, ["triaxial.csv", "triaxial_consolidation.csv"])
     print(f"check_triaxial: phi'_peak {summary['phi_peak_deg']:.2f} deg, final {summary['phi_final_deg']:.2f} deg; "
           f"resumed to the same bytes")
 

@@ -109,6 +109,20 @@ class Running(unittest.TestCase):
         self.assertEqual(steps, 123)
         self.assertEqual(sim.step_count, 123)
 
+    def test_observer_that_raises_leaves_no_half_step(self):
+        sim = sigran.parse_scenario(scene(particle("a", 0.0, 0.1))).simulation
+
+        def observer(t, k):
+            if k == 50:
+                raise KeyError("stop here")
+            return True
+
+        with self.assertRaises(KeyError):
+            sim.run_while(1000, observer)
+        self.assertEqual(sim.step_count, 50)
+        sim.energy()  # a pending half kick would make this raise
+        self.assertAlmostEqual(sim.positions[0][0], 0.1 * sim.time, delta=1e-15)
+
     def test_saved_state_continues_to_the_same_bytes(self):
         sim = sigran.parse_scenario(scene(particle("left", -1.05e-3, 0.1) + particle("right", 1.05e-3, -0.1),
                                           interaction="restitution = 0.5")).simulation

@@ -410,6 +410,13 @@ INSTANTIATE_TEST_SUITE_P(
                       {},
                       "bad.toml:5: key 'consolidation.gain': ",
                       "m/s of platen speed per N"},
+        BadShearInput{
+            "TriaxialWithTheProportionalServo",
+            "[test]\nkind = \"triaxial\"\n[triaxial]\nconfining_stress = 1e5\n[box]\nperiodic_width = "
+            "false\n[consolidation]\nservo = \"proportional\"\n",
+            {},
+            "bad.toml:8: key 'consolidation.servo': ",
+            "stiffness servo"},
         BadShearInput{"WrongKind",
                       "[test]\nkind = \"shear_box\"\n",
                       {},

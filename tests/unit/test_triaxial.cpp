@@ -95,3 +95,14 @@ TEST(Triaxial, CsvReadsBackWhatItWrote) {
     EXPECT_DOUBLE_EQ(back[k].width, rows[k].width);
   }
 }
+
+TEST(Triaxial, CsvReaderRefusesWhatItDidNotWrite) {
+  const std::filesystem::path file = std::filesystem::temp_directory_path() / "sigran_triaxial_bad.csv";
+  { std::ofstream(file) << triaxial_csv({TriaxialRow{}}) << "0,0,1.5x,0,0,0,0,0,0,0\n"; }
+  EXPECT_THROW(read_triaxial_csv(file), std::runtime_error);  // trailing garbage after a number
+  { std::ofstream(file) << triaxial_csv({TriaxialRow{}}) << "0,0,0\n"; }
+  EXPECT_THROW(read_triaxial_csv(file), std::runtime_error);  // a short row
+  { std::ofstream(file) << "time_s,x\n"; }
+  EXPECT_THROW(read_triaxial_csv(file), std::runtime_error);  // another file's header
+  std::filesystem::remove(file);
+}

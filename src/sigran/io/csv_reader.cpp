@@ -2,7 +2,6 @@
 #include "sigran/io/csv_reader.hpp"
 
 #include <fstream>
-#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -25,14 +24,16 @@ std::vector<std::vector<double>> read_numeric_csv(const std::filesystem::path& p
       std::size_t used = 0;
       double x = 0.0;
       try {
-        x = std::stod(field, &used);
-      } catch (const std::exception&) {
+        x = std::stod(field, &used);  // "nan" and "inf" as the writer prints them
+      } catch (const std::out_of_range&) {
+        x = 0.0, used = field.size();  // a subnormal number: zero within any use of these records
+      } catch (const std::invalid_argument&) {
         used = 0;
       }
-      if (used == 0 && field != "nan")
+      if (used == 0 || used != field.size())
         throw std::runtime_error(path.string() + ":" + std::to_string(number) + ": not a number: '" + field +
                                  "'");
-      row.push_back(used == 0 ? std::numeric_limits<double>::quiet_NaN() : x);
+      row.push_back(x);
     }
     if (row.size() != columns)
       throw std::runtime_error(path.string() + ":" + std::to_string(number) + ": " +

@@ -23,6 +23,19 @@ fs::path replicate_dir(const LabReplicatesRequest& req, int k) {
   return req.run.directory / fmt::format("replicate_{}", k);
 }
 
+std::vector<double> finite_only(const std::vector<double>& values) {
+  std::vector<double> finite;
+  for (double x : values)
+    if (std::isfinite(x)) finite.push_back(x);
+  return finite;
+}
+// No value (a quantity no replicate has, like the swelling index of a loading-only path): NaN, n = 0.
+Spread spread_or_none(const std::vector<double>& values) {
+  if (values.empty())
+    return {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(), 0};
+  return spread_of(values);
+}
+
 // Collects named numbers: values[(name, stress)][replicate].
 class Table {
  public:
@@ -43,10 +56,7 @@ class Table {
   }
   std::vector<ReplicateValue> done() {
     for (ReplicateValue& v : values_) {
-      std::vector<double> finite;
-      for (double x : v.values)
-        if (std::isfinite(x)) finite.push_back(x);
-      v.spread = spread_of(finite);
+      v.spread = spread_or_none(finite_only(v.values));
     }
     return values_;
   }
@@ -109,8 +119,9 @@ LabReplicatesOutcome summarise_lab_replicates(const LabReplicatesRequest& req) {
   if (req.kind == "triaxial" && req.stresses.size() > 1) {
     out.peak = triaxial_envelope(all_s3, all_peak, true);
     out.final = triaxial_envelope(all_s3, all_final, true);
-    out.peak_angle_deg = spread_of(own_peak);
-    out.final_angle_deg = spread_of(own_final);
+    // The replicates whose own envelope has an angle (a slope of t on s in (0, 1)).
+    out.peak_angle_deg = spread_or_none(finite_only(own_peak));
+    out.final_angle_deg = spread_or_none(finite_only(own_final));
   }
 
   std::string csv = "name,stress_Pa,mean,sd,n";

@@ -270,16 +270,20 @@ TriaxialResult analyse_triaxial(std::vector<TriaxialRow> rows) {
   TriaxialResult r;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   r.phi_final_deg = r.final_ratio = r.e50 = r.max_dilatancy = nan;
-  if (rows.size() < 2) {
+  // No curve (a failed or empty test): no angle at all, so that a series or replicates leave it out.
+  std::size_t peak = 0;
+  bool any = false;
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    if (rows[k].sigma_3 > 0.0 && (!any || rows[k].sigma_1 / rows[k].sigma_3 > r.peak_ratio)) {
+      r.peak_ratio = rows[k].sigma_1 / rows[k].sigma_3;
+      peak = k;
+      any = true;
+    }
+  if (rows.size() < 2 || !any) {
+    r.peak_ratio = r.phi_peak_deg = r.peak_axial_strain = nan;
     r.rows = std::move(rows);
     return r;
   }
-  std::size_t peak = 0;
-  for (std::size_t k = 0; k < rows.size(); ++k)
-    if (rows[k].sigma_3 > 0.0 && rows[k].sigma_1 / rows[k].sigma_3 > r.peak_ratio) {
-      r.peak_ratio = rows[k].sigma_1 / rows[k].sigma_3;
-      peak = k;
-    }
   r.peak_axial_strain = rows[peak].axial_strain;
   r.phi_peak_deg = friction_angle(r.peak_ratio);
   const double last = rows.back().axial_strain;
@@ -456,19 +460,31 @@ TriaxialSeriesResult run_triaxial_series(const TriaxialRequest& req, const std::
   TriaxialSeriesResult out;
   out.confining_stresses = stresses;
   // The series' own directory and its one sample; each test copies that sample (SeriesRequest::sample_from).
+  for (std::size_t k = 1; k < stresses.size(); ++k)
+    if (stress_label(stresses[k]) == stress_label(stresses[k - 1]))
+      throw std::invalid_argument(fmt::format("triaxial series: {} and {} Pa would share the folder test_{}",
+                                              stresses[k - 1], stresses[k], stress_label(stresses[k])));
   LabTestRun series(req.run, "triaxial_series", kTriaxialSeriesTag, log);
-  if (series.complete_before()) return out;
-  SampleReport report;
-  (void)series.sample(report);
+  const bool done_before = series.complete_before();
+  auto test_dir = [&](double stress) { return req.run.directory / ("test_" + stress_label(stress)); };
+  if (!req.run.resume)  // a fresh run (--force over an old one): no old test of this folder may be resumed
+    for (double stress : stresses) fs::remove_all(test_dir(stress));
+  if (!done_before) {
+    SampleReport report;
+    (void)series.sample(report);
+  }
   for (double stress : stresses) {
     TriaxialRequest one = req;
-    one.run.directory = req.run.directory / ("test_" + stress_label(stress));
+    one.run.directory = test_dir(stress);
     one.run.sample_from = req.run.directory;
     one.run.resume = req.run.resume && fs::exists(one.run.directory);
-    one.run.force = true;  // the series' directory was cleared or is being resumed: its tests are its own
+    one.run.force = true;  // cleared above, or resumed: the folder is this series' own
     one.triaxial.confining_stress = stress;
-    log << "triaxial series: sigma_3 = " << stress / 1e3 << " kPa in " << one.run.directory.string() << '\n';
-    (void)run_triaxial(one, log);
+    if (!done_before) {
+      log << "triaxial series: sigma_3 = " << stress / 1e3 << " kPa in " << one.run.directory.string()
+          << '\n';
+      (void)run_triaxial(one, log);
+    }
     // Read back, so that a test finished before a resume counts the same as one run now.
     out.tests.push_back(analyse_triaxial(read_triaxial_csv(one.run.directory / "triaxial.csv")));
   }
@@ -489,6 +505,7 @@ TriaxialSeriesResult run_triaxial_series(const TriaxialRequest& req, const std::
   out.peak_through_origin = triaxial_envelope(stresses, peak, false);
   out.final = triaxial_envelope(stresses, final, true);
   out.final_through_origin = triaxial_envelope(stresses, final, false);
+  if (done_before) return out;  // its files are written already
   write_atomically(req.run.directory / "triaxial_series.csv", {csv});
   write_atomically(req.run.directory / "triaxial_envelope.json",
                    {fmt::format("{{\n  \"format\": \"sigran.triaxial_series.v1\",\n  \"units\": \"Pa, degrees; "

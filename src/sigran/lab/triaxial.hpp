@@ -62,7 +62,9 @@ std::vector<TriaxialRow> read_triaxial_csv(const std::filesystem::path& path);
 // The Mohr-Coulomb envelope of triaxial states (sigma_3, sigma_1 / sigma_3): the least-squares line
 // t = c' cos(phi') + s sin(phi') through s = (sigma_1 + sigma_3) / 2, t = (sigma_1 - sigma_3) / 2, or
 // through the origin (c' = 0). Standard errors from the residual variance (0 when the fit is exact in
-// count: two points with a cohesion, one without). NaN when the points allow no angle (a slope >= 1).
+// count: two points with a cohesion, one without); c''s is the intercept's over cos(phi'), leaving out the
+// angle's share (approximate where c' is far from 0). NaN when the points allow no angle (a slope >= 1, or
+// no finite point). Each test's nominal sigma_3.
 struct TriaxialEnvelope {
   double friction_angle_deg = 0.0, friction_angle_se_deg = 0.0;
   double cohesion_pa = 0.0, cohesion_se_pa = 0.0;

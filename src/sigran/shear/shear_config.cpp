@@ -508,6 +508,14 @@ ShearSeriesConfig build(toml::table root, const std::string& file,
   read_micro(section(top, "micro", kMicroKeys), s);
   read_oedometer(top, c);
   read_triaxial(top, box, c);
+  if (c.kind == "triaxial") {
+    // The cell's five walls all run stiffness servos (lab/triaxial.cpp), whatever the platen's would be.
+    consolidation.require(
+        "servo", s.servo == ServoKind::Stiffness,
+        "a triaxial cell's walls run the stiffness servo: servo = \"stiffness\" (the default)");
+    consolidation.require("gain", !consolidation.has("gain"),
+                          "not used by a triaxial cell (stiffness servos)");
+  }
   const TableReader output = section(top, "output", kOutputKeys);
   c.output_directory = output.get<std::string>("directory", "runs/" + c.name);
   output.require("directory", !c.output_directory.empty(), "must not be empty");

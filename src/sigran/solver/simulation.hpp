@@ -79,10 +79,15 @@ class Simulation {
   template <class Between>
   std::uint64_t run_while(std::uint64_t max_steps, Between&& between) {
     std::uint64_t done = 0;
-    while (done < max_steps) {
-      advance();
-      ++done;
-      if (!between(StepView{walls, time_, step_count_})) break;
+    try {
+      while (done < max_steps) {
+        advance();
+        ++done;
+        if (!between(StepView{walls, time_, step_count_})) break;
+      }
+    } catch (...) {
+      complete_step();  // a callback that throws (a stop, a Python exception) leaves no half step behind
+      throw;
     }
     complete_step();
     return done;
