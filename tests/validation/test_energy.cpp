@@ -72,6 +72,38 @@ TEST(Energy, DissipativeBooksCloseAgainstWorkPutIn) {
       << "closure " << r.closure_error() << " J of input " << r.input() << " J";
 }
 
+// Grains poured with a speed into a running simulation (a sample's layers, sample.pour_velocity) bring
+// their kinetic energy in. An elastic, frictionless pair: one sphere at rest, then a second appended on a
+// collision course at 0.5 m/s; through their impact the books close to the integrator's energy error
+// (about 1e-4 of the energy at 40 steps a contact, as the Python interface's test measures), where
+// without the appended sphere's energy in the baseline the closure error would be minus all of it.
+TEST(Energy, ParticlesAppendedMovingBringTheirKineticEnergyIn) {
+  Simulation sim;
+  sim.pairs = PairTable({test::glass(1e7), test::steel(1e7)});
+  PairInput elastic;
+  elastic.damping_ratio = 0.0;
+  sim.set_pair(0, 0, elastic);
+  sim.domain.lo = {-0.01, -0.01, -0.01};
+  sim.domain.hi = {0.01, 0.01, 0.01};
+  sim.particles.add({0, 0, 0}, {}, {}, 1e-3, 2450.0, 0);
+  sim.initialise();
+  sim.run(10);
+  sim.particles.add({3e-3, 0, 0}, {-0.5, 0, 0}, {}, 1e-3, 2450.0, 0);
+  const double brought = 0.5 * sim.particles.mass.back() * 0.25;
+  sim.initialise();
+  EXPECT_NEAR(sim.energy_report().now.kinetic() - sim.energy_report().initial.kinetic(), 0.0,
+              1e-15 * brought);
+  // Until the spheres touch, then until they part (the contact count is complete within a step).
+  sim.run_while(100000, [&](const Simulation::StepView&) { return sim.contact_count() == 0; });
+  ASSERT_GT(sim.contact_count(), 0u);
+  sim.run_while(100000, [&](const Simulation::StepView&) { return sim.contact_count() > 0; });
+  sim.run(50);
+  const EnergyReport r = sim.energy_report();
+  EXPECT_LT(std::fabs(r.closure_error()), 1e-3 * brought)
+      << "closure " << r.closure_error() << " J of " << brought << " J brought in";
+  EXPECT_NEAR(norm(sim.particles.velocity[0]), 0.5, 1e-3);  // an elastic head-on impact of equal spheres
+}
+
 namespace {
 // The determinism tests' scene: a frictional, rolling, damped gas of 1500 spheres settling under gravity
 // in a closed box, after `steps` steps.

@@ -176,6 +176,7 @@ class ForceEngine {
   void prepare(const Particles& particles, std::size_t walls);
   // True once the lists and loads are those of these many particles (particles appended since: false).
   bool ready_for(std::size_t particles) const;
+  std::size_t built_particles() const { return position_at_build_.size(); }  // at the last list build
 
   // How much of the skin the motion since the last build has used, by the rebuild test's bound: twice the
   // largest particle displacement, or the largest particle plus the largest wall displacement.

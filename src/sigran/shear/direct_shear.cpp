@@ -352,7 +352,8 @@ Simulation prepare_sample(const DirectShearSpec& s, SampleReport& rep, const Sta
                                std::to_string(placement.position.size()) + " of " + std::to_string(want) +
                                " particles above the bed; the box walls are too low for the cloud");
     for (std::size_t i = 0; i < placement.position.size(); ++i)
-      sim.particles.add(placement.position[i], {}, {}, placement.radius[i], s.grain.density, kGrain);
+      sim.particles.add(placement.position[i], {0.0, 0.0, -s.pour_velocity}, {}, placement.radius[i],
+                        s.grain.density, kGrain);
     placed += placement.position.size();
     sim.initialise();
     RestCriterion rest;

@@ -61,6 +61,7 @@ struct DirectShearSpec {
   double deposition_youngs_modulus = 0.0;  // Pa, softer grains while pouring; 0: the grain's own
   double rest_kinetic_ratio = 1e-5;        // at rest: E_kin below this x the potential energy released
   double max_layer_time = 1.0;             // s of simulated time per layer before giving up
+  double pour_velocity = 0.0;              // m/s, downwards: each layer's grains start at this speed
 
   // Consolidation and shearing.
   ServoKind servo = ServoKind::Stiffness;

@@ -43,7 +43,8 @@ constexpr std::string_view kSampleKeys[] = {"sizes",
                                             "deposition_friction",
                                             "deposition_youngs_modulus",
                                             "rest_kinetic_ratio",
-                                            "max_layer_time"};
+                                            "max_layer_time",
+                                            "pour_velocity"};
 constexpr std::string_view kSizesKeys[] = {"diameters", "passing", "basis"};
 constexpr std::string_view kConsolidationKeys[] = {
     "servo",     "response_steps",   "filter_steps",   "tolerance",     "max_speed", "update_steps",
@@ -288,6 +289,10 @@ void read_sample(const TableReader& t, DirectShearSpec& s) {
                "must not be negative (Pa; 0 = the grain's own)");
   positive(t, "rest_kinetic_ratio", s.rest_kinetic_ratio, "kinetic over potential energy released");
   positive(t, "max_layer_time", s.max_layer_time, "s of simulated time per layer");
+  s.pour_velocity = t.get<double>("pour_velocity", s.pour_velocity);
+  t.require("pour_velocity",
+            std::isfinite(s.pour_velocity) && s.pour_velocity >= 0.0 && s.pour_velocity <= 10.0,
+            "must lie in [0, 10] (m/s: the speed each layer's grains are poured downwards at)");
 }
 
 void read_consolidation(const TableReader& t, DirectShearSpec& s) {

@@ -32,6 +32,7 @@ void add_contact_energy(EnergyState& e, const PairParams& pp, double r_eff, doub
 void Simulation::initialise() {
   complete_step();
   const std::size_t n = particles.size();
+  const std::size_t built = initialised_ ? std::min(engine_.built_particles(), n) : n;  // before any appended
   if (pairs.count() == 0) throw std::invalid_argument("no materials defined");
   double d_min = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -76,9 +77,15 @@ void Simulation::initialise() {
     initial_energy_ = energy_state();
   } else {
     // Again, after particles or walls were added: the forces are evaluated at an instant already
-    // integrated, so the contact histories, the books and the energy baseline must not move (appended
-    // particles and walls start at rest and out of contact, so the books stay consistent).
+    // integrated, so the contact histories and the books must not move (appended particles and walls
+    // start out of contact). Particles appended with a velocity (grains poured at a speed) bring their
+    // kinetic energy in: the baseline takes it, as it took that of the particles at the start.
     engine_.compute_forces_keeping_history(model);
+    for (std::size_t i = built; i < n; ++i) {
+      initial_energy_.kinetic_translational += 0.5 * particles.mass[i] * norm2(particles.velocity[i]);
+      initial_energy_.kinetic_rotational +=
+          0.5 / particles.inv_inertia[i] * norm2(particles.angular_velocity[i]);
+    }
   }
   engine_.balance_blocks(n);  // again, now that the contacts are known (the build had only the lists)
   wall_force_previous_.resize(walls.size());

@@ -55,8 +55,8 @@ class Simulation {
 
   // Checks the set-up, fixes the time step, builds the lists and computes the forces at t = 0.
   // Throws std::invalid_argument with a readable reason. May be called again after appending particles
-  // (at rest, not overlapping) or walls (out of contact): contact history, energy books and the energy
-  // baseline carry on.
+  // (not overlapping; at rest or moving, their kinetic energy then joins the energy baseline) or walls
+  // (out of contact): contact history and energy books carry on.
   void initialise();
   // The OpenMP team of the force and integration regions, fixed at the first initialise() (or read
   // from a checkpoint) so that no per-thread buffer goes stale; changed here between steps (a benchmark
