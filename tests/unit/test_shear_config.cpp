@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "sigran/contact/restitution.hpp"
+#include "sigran/scene/scenario.hpp"
 #include "sigran/shear/direct_shear.hpp"
 #include "sigran/shear/shear_config.hpp"
 
@@ -308,6 +309,29 @@ TEST(ShearConfig, LinearContactsTakeTheirStiffnesses) {
 
 // A proportional servo's gain given in physical units (m/s per N, as a scene's servo wall) is the one the
 // platen's controller uses; without it, the gain follows from the response time.
+// One reader of the material keys (io/contact_keys.hpp) for a scenario's [[materials]] and a test
+// file's [grain]: the same refusal, and the shear modulus derived alike when only E and nu are given.
+TEST(ShearConfig, MaterialsAreReadAsInAScenario) {
+  const std::string scene =
+      "[simulation]\nduration = 1e-3\n[domain]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n[[materials]]\nname = "
+      "\"g\"\nyoungs_modulus = 5e6\npoisson_ratio = 0.5\ndensity = 2450.0\n";
+  std::string scene_error;
+  try {
+    (void)parse_scenario(scene, "scene.toml");
+  } catch (const ConfigError& e) {
+    scene_error = e.what();
+  }
+  const std::string test_error = refusal(kHead + "[grain]\npoisson_ratio = 0.5\n");
+  ASSERT_FALSE(scene_error.empty());
+  ASSERT_FALSE(test_error.empty());
+  const auto reason = [](const std::string& m) { return m.substr(m.rfind("': ") + 3); };
+  EXPECT_EQ(reason(scene_error), reason(test_error));
+  const ShearSeriesConfig c = load_shear_config(example("direct_shear_quick.toml"),
+                                                {"grain.youngs_modulus=5e6", "grain.poisson_ratio=0.25"});
+  EXPECT_EQ(c.spec.grain.shear_modulus, 0.0);  // derived by the pair table, as a scenario's
+  EXPECT_NEAR(PairTable({c.spec.grain}).material(0).shear_modulus, 5e6 / 2.5, 1e-6);
+}
+
 TEST(ShearConfig, ProportionalServoTakesAGainInPhysicalUnits) {
   const ShearSeriesConfig c =
       load_shear_config(example("direct_shear_quick.toml"),

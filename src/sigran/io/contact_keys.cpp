@@ -1,11 +1,29 @@
 // The damping keys of a contact's configuration (see contact_keys.hpp).
 #include "sigran/io/contact_keys.hpp"
 
+#include <cmath>
 #include <string>
 
 #include "sigran/contact/linear_spring_dashpot.hpp"
 
 namespace sigran {
+
+void read_material_keys(const TableReader& t, Material& m, bool required) {
+  const bool elastic_given = t.has("youngs_modulus") || t.has("poisson_ratio");
+  m.youngs_modulus =
+      required ? t.get<double>("youngs_modulus") : t.get<double>("youngs_modulus", m.youngs_modulus);
+  t.require("youngs_modulus", std::isfinite(m.youngs_modulus) && m.youngs_modulus > 0.0,
+            "must be positive (Pa)");
+  m.poisson_ratio =
+      required ? t.get<double>("poisson_ratio") : t.get<double>("poisson_ratio", m.poisson_ratio);
+  t.require("poisson_ratio", m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5, "must lie in (-1, 0.5)");
+  if (elastic_given) m.shear_modulus = 0.0;  // derived from the new E and nu unless given too
+  m.shear_modulus = t.get<double>("shear_modulus", m.shear_modulus);
+  t.require("shear_modulus", std::isfinite(m.shear_modulus) && m.shear_modulus >= 0.0,
+            "must not be negative (Pa; 0 = E / (2 (1 + nu)))");
+  m.density = required ? t.get<double>("density") : t.get<double>("density", m.density);
+  t.require("density", std::isfinite(m.density) && m.density > 0.0, "must be positive (kg/m^3)");
+}
 
 void read_damping_keys(const TableReader& t, PairInput& in, bool required) {
   const bool linear = in.model == ContactModel::LinearSpringDashpot;

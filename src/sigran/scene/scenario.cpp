@@ -112,14 +112,7 @@ void read_materials(const TableReader& top, Simulation& sim) {
     m.name = t.get<std::string>("name");
     check_name(t, "name", m.name);
     for (const auto& other : mats) t.require("name", other.name != m.name, "material '" + m.name + "' is defined twice");
-    m.youngs_modulus = t.get<double>("youngs_modulus");
-    t.require("youngs_modulus", m.youngs_modulus > 0.0, "must be positive (Pa)");
-    m.poisson_ratio = t.get<double>("poisson_ratio");
-    t.require("poisson_ratio", m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5, "must lie in (-1, 0.5)");
-    m.shear_modulus = t.get<double>("shear_modulus", 0.0);  // 0: PairTable derives E / (2 (1 + nu))
-    if (t.has("shear_modulus")) t.require("shear_modulus", m.shear_modulus > 0.0, "must be positive (Pa)");
-    m.density = t.get<double>("density");
-    t.require("density", m.density > 0.0, "must be positive (kg/m^3)");
+    read_material_keys(t, m, true);
     mats.push_back(std::move(m));
   }
   sim.pairs = PairTable(std::move(mats));

@@ -176,17 +176,6 @@ void read_box(const TableReader& t, DirectShearSpec& s) {
 
 // The paper's glass G (2.96e10) is not E / (2 (1 + nu)) (2.85e10): it is kept only while E and nu are
 // the defaults too, so that a changed E never runs with a stale G.
-void read_material(const TableReader& t, Material& m) {
-  const bool elastic_given = t.has("youngs_modulus") || t.has("poisson_ratio");
-  positive(t, "youngs_modulus", m.youngs_modulus, "Pa");
-  m.poisson_ratio = t.get<double>("poisson_ratio", m.poisson_ratio);
-  t.require("poisson_ratio", m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5, "must lie in (-1, 0.5)");
-  if (elastic_given) m.shear_modulus = 0.0;
-  m.shear_modulus = t.get<double>("shear_modulus", m.shear_modulus);
-  t.require("shear_modulus", m.shear_modulus >= 0.0, "must not be negative (Pa; 0 = E / (2 (1 + nu)))");
-  positive(t, "density", m.density, "kg/m^3");
-}
-
 void read_contact(const TableReader& t, DirectShearSpec& s) {
   non_negative(t, "sliding_friction", s.sliding_friction, "must not be negative (grain-grain mu_s)");
   non_negative(t, "wall_friction", s.wall_friction, "must not be negative (grain-wall mu_s)");
@@ -496,8 +485,8 @@ ShearSeriesConfig build(toml::table root, const std::string& file,
   DirectShearSpec& s = c.spec;
   const TableReader box = section(top, "box", kBoxKeys);
   read_box(box, s);
-  read_material(section(top, "grain", kMaterialKeys), s.grain);
-  read_material(section(top, "wall", kMaterialKeys), s.wall);
+  read_material_keys(section(top, "grain", kMaterialKeys), s.grain, false);
+  read_material_keys(section(top, "wall", kMaterialKeys), s.wall, false);
   read_contact(section(top, "contact", kContactKeys), s);
   const TableReader sample = section(top, "sample", kSampleKeys);
   read_sample(sample, s);
