@@ -536,7 +536,8 @@ int shear(const std::string& file, std::vector<std::string> overrides, const std
 int main(int argc, char** argv) {
   CLI::App app{"SiGran: a discrete element virtual laboratory for granular materials"};
   app.require_subcommand(1);
-  CLI::App* run_cmd = app.add_subcommand("run", "run a scenario file into a run directory");
+  CLI::App* run_cmd =
+      app.add_subcommand("run", "run a scenario file (or a test file, as `test` does) into a run directory");
   std::string file, out_dir;
   std::vector<std::string> sets;
   bool force = false, quiet = false;
@@ -553,7 +554,8 @@ int main(int argc, char** argv) {
 
   CLI::App* shear_cmd = app.add_subcommand("shear",
                                            "run a test file (test.kind: a direct shear series, an oedometer "
-                                           "or a triaxial test) into a run directory");
+                                           "or a triaxial test; or a scenario, as `run` does) into a run "
+                                           "directory");
   shear_cmd->alias("test");
   bool dry_run = false;
   double checkpoint_minutes = 10.0;
@@ -664,6 +666,27 @@ int main(int argc, char** argv) {
   // allocation that fails while a request is assembled, a file-system error), so that no exception
   // reaches std::terminate.
   try {
+    // One reader for both commands' files: a test file given to `run`, or a scenario given to `test`, is
+    // run as what it is (a file that does not parse is left to the command's own reader, for its error).
+    if (*run_cmd || *shear_cmd) {
+      std::string kind;
+      try {
+        kind = sigran::configuration_kind(
+            sigran::parse_toml(sigran::read_text_file(file, "configuration"), file));
+      } catch (const sigran::ConfigError&) {
+      }
+      if (*run_cmd && kind == "test")
+        return shear(file, sets, out_dir, force, threads, quiet, false, argv[0], false, checkpoint_minutes);
+      if (*shear_cmd && kind == "scenario") {
+        if (replicates > 0 || jobs >= 0 || !sample_dir.empty() || dry_run) {
+          error_line(file +
+                     ": a scenario (its [simulation] table): --replicates, --jobs, --sample and "
+                     "--dry-run are a lab test's options");
+          return 2;
+        }
+        return run(file, sets, out_dir, force, threads, quiet, checkpoint_minutes);
+      }
+    }
     if (*run_cmd) return run(file, sets, out_dir, force, threads, quiet, checkpoint_minutes);
     if (*shear_cmd) {
       if (replicates > 0) sets.push_back("test.replicates=" + std::to_string(replicates));

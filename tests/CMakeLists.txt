@@ -42,6 +42,20 @@ add_test(NAME cli.unknown_override_exits_2
          COMMAND ${SIGRAN_CLI_CHECK}
                  "-DARGS=run;${PROJECT_SOURCE_DIR}/examples/two_sphere_impact.toml;--set;simulation.length=1" -DEXPECT=2
                  "-DSTDERR_REGEX=--set simulation.length=1: .*unknown key 'length'" ${SIGRAN_CLI_SCRIPT})
+# One reader for both commands: `sigran test` runs a scenario, `sigran run` a test file.
+add_test(NAME cli.test_command_runs_a_scene
+         COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=test;${PROJECT_SOURCE_DIR}/examples/two_sphere_impact.toml;--quiet"
+                 -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/test_runs_scene -DCHECK_FILE=series.csv
+                 -DMIN_LINES=150 ${SIGRAN_CLI_SCRIPT})
+add_test(NAME cli.run_command_runs_a_test
+         COMMAND ${SIGRAN_CLI_CHECK}
+                 "-DARGS=run;${PROJECT_SOURCE_DIR}/examples/oedometer_quick.toml;--quiet;--threads;1;--set;box.width=0.01;--set;grain.youngs_modulus=5e8;--set;box.length=0.02;--set;box.lower_height=0.006;--set;sample.height=0.012;--set;oedometer.stresses=[50e3,100e3]"
+                 -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/run_runs_test -DCHECK_FILE=oedometer.csv
+                 -DMIN_LINES=3 ${SIGRAN_CLI_SCRIPT})
+add_test(NAME cli.scenario_refuses_lab_options
+         COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=test;${PROJECT_SOURCE_DIR}/examples/two_sphere_impact.toml;--replicates;2"
+                 -DEXPECT=2 "-DSTDERR_REGEX=^sigran: error: [^\n]*two_sphere_impact.toml: a scenario[^\n]*\n$"
+                 ${SIGRAN_CLI_SCRIPT})
 add_test(NAME cli.two_sphere_impact_end_to_end
          COMMAND ${SIGRAN_CLI_CHECK} "-DARGS=run;${PROJECT_SOURCE_DIR}/examples/two_sphere_impact.toml;--quiet"
                  -DEXPECT=0 -DOUT=${CMAKE_CURRENT_BINARY_DIR}/cli_runs/two_sphere_impact -DCHECK_FILE=series.csv

@@ -213,4 +213,11 @@ std::string read_text_file(const std::string& path, std::string_view what) {
   return text.str();
 }
 
+std::string configuration_kind(const toml::table& root) {
+  const bool scenario = root.contains("simulation"), test = root.contains("test"),
+             study = root.contains("study");
+  if (scenario + test + study != 1) return "";
+  return scenario ? "scenario" : test ? "test" : "study";
+}
+
 }  // namespace sigran

@@ -32,6 +32,11 @@ toml::table parse_toml(std::string_view text, const std::string& file);
 // The whole file; "PATH: cannot open the <what> file" when it cannot be read.
 std::string read_text_file(const std::string& path, std::string_view what);
 
+// Which of the program's file kinds a configuration is, from its top-level tables: "scenario" (a
+// [simulation] table: `sigran run`), "test" (a [test] table: the lab tests), "study" ([study]), or ""
+// when it is none of them (or more than one). Either run command takes either kind (apps/sigran.cpp).
+std::string configuration_kind(const toml::table& root);
+
 // "FILE:LINE" of a node, or the override ("--set k=v") that supplied it.
 std::string location(const toml::node& node, const std::string& file);
 
