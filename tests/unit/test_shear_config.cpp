@@ -347,7 +347,8 @@ TEST(ShearConfig, ProportionalServoTakesAGainInPhysicalUnits) {
 // The damping keys of scenarios (io/contact_keys.hpp) in a test file: a restitution through either
 // mapping sets the pairs' damping ratios as a scenario's would.
 TEST(ShearConfig, RestitutionSetsTheDampingAsInAScenario) {
-  const ShearSeriesConfig hertz = load_shear_config(example("direct_shear_quick.toml"), {"contact.restitution=0.5"});
+  const ShearSeriesConfig hertz =
+      load_shear_config(example("direct_shear_quick.toml"), {"contact.restitution=0.5"});
   EXPECT_EQ(hertz.spec.damping_model, DampingModel::RestitutionHertz);
   EXPECT_EQ(hertz.spec.restitution, 0.5);
   Simulation sim;
@@ -355,8 +356,9 @@ TEST(ShearConfig, RestitutionSetsTheDampingAsInAScenario) {
   set_contacts(sim, hertz.spec, hertz.spec.sliding_friction);
   EXPECT_NEAR(sim.pairs(0, 0).damping_ratio_normal, damping_ratio_from_restitution(0.5), 1e-15);
   EXPECT_NEAR(sim.pairs(0, 1).damping_ratio_tangential, damping_ratio_from_restitution(0.5), 1e-15);
-  const ShearSeriesConfig liggghts = load_shear_config(
-      example("direct_shear_quick.toml"), {"contact.restitution=0.5", "contact.restitution_model=\"liggghts\""});
+  const ShearSeriesConfig liggghts =
+      load_shear_config(example("direct_shear_quick.toml"),
+                        {"contact.restitution=0.5", "contact.restitution_model=\"liggghts\""});
   EXPECT_EQ(liggghts.spec.damping_model, DampingModel::RestitutionLiggghts);
   // Without either key, the seed's damping ratio 1.
   const ShearSeriesConfig plain = load_shear_config(example("direct_shear_quick.toml"), {});

@@ -70,7 +70,8 @@ TEST(TriaxialEnvelope, ScatterGivesAStandardErrorAndTooFewPointsNone) {
   EXPECT_GT(e.friction_angle_se_deg, 0.0);
   EXPECT_GT(e.cohesion_se_pa, 0.0);
   EXPECT_TRUE(std::isnan(triaxial_envelope({100e3}, {3.0}, true).friction_angle_deg));
-  // A slope of t on s at or above 1 is no friction angle (sin phi' >= 1): (s, t) = (200, 0) and (250, 150) kPa.
+  // A slope of t on s at or above 1 is no friction angle (sin phi' >= 1): (s, t) = (200, 0) and (250, 150)
+  // kPa.
   EXPECT_TRUE(std::isnan(triaxial_envelope({200e3, 100e3}, {1.0, 4.0}, true).friction_angle_deg));
 }
 
@@ -82,7 +83,8 @@ TEST(Triaxial, CsvReadsBackWhatItWrote) {
     rows[k].sigma_1 = 1e5 + 1234.5 * static_cast<double>(k);
     rows[k].sigma_3 = 1e5;
     rows[k].deviator = rows[k].sigma_1 - rows[k].sigma_3;
-    rows[k].height = 0.03, rows[k].length = 0.025, rows[k].width = 0.0251, rows[k].time = 1e-3 * static_cast<double>(k);
+    rows[k].height = 0.03, rows[k].length = 0.025, rows[k].width = 0.0251,
+    rows[k].time = 1e-3 * static_cast<double>(k);
   }
   const std::filesystem::path file = std::filesystem::temp_directory_path() / "sigran_triaxial_roundtrip.csv";
   { std::ofstream(file) << triaxial_csv(rows); }

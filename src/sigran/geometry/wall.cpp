@@ -1,14 +1,13 @@
 // Wall controllers.
 #include "sigran/geometry/wall.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
 
 #include "sigran/core/binary_io.hpp"
-
-#include <algorithm>
-#include <cmath>
 
 namespace sigran {
 

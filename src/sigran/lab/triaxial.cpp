@@ -437,7 +437,8 @@ TriaxialEnvelope triaxial_envelope(const std::vector<double>& sigma_3, const std
     e.friction_angle_deg = e.friction_angle_se_deg = e.cohesion_pa = e.cohesion_se_pa = nan;
     return e;
   }
-  const double phi = std::asin(b), b_se = line.friction_angle_se_deg / deg / (std::cos(alpha) * std::cos(alpha));
+  const double phi = std::asin(b),
+               b_se = line.friction_angle_se_deg / deg / (std::cos(alpha) * std::cos(alpha));
   e.friction_angle_deg = phi * deg;
   e.friction_angle_se_deg = b_se / std::sqrt(1.0 - b * b) * deg;  // d phi / d b = 1 / cos(phi)
   e.cohesion_pa = line.envelope.cohesion_pa / std::cos(phi);
@@ -448,10 +449,11 @@ TriaxialEnvelope triaxial_envelope(const std::vector<double>& sigma_3, const std
 namespace {
 std::string envelope_json(const TriaxialEnvelope& e) {
   return fmt::format(
-      "{{\"friction_angle_deg\": {}, \"friction_angle_se_deg\": {}, \"cohesion_pa\": {}, \"cohesion_se_pa\": {}, "
+      "{{\"friction_angle_deg\": {}, \"friction_angle_se_deg\": {}, \"cohesion_pa\": {}, \"cohesion_se_pa\": "
+      "{}, "
       "\"points\": {}}}",
-      number(e.friction_angle_deg), number(e.friction_angle_se_deg), number(e.cohesion_pa), number(e.cohesion_se_pa),
-      e.points);
+      number(e.friction_angle_deg), number(e.friction_angle_se_deg), number(e.cohesion_pa),
+      number(e.cohesion_se_pa), e.points);
 }
 }  // namespace
 
@@ -507,21 +509,22 @@ TriaxialSeriesResult run_triaxial_series(const TriaxialRequest& req, const std::
   out.final_through_origin = triaxial_envelope(stresses, final, false);
   if (done_before) return out;  // its files are written already
   write_atomically(req.run.directory / "triaxial_series.csv", {csv});
-  write_atomically(req.run.directory / "triaxial_envelope.json",
-                   {fmt::format("{{\n  \"format\": \"sigran.triaxial_series.v1\",\n  \"units\": \"Pa, degrees; "
-                                "envelope t = c' cos(phi') + s sin(phi'), s = (sigma_1 + sigma_3) / 2, t = "
-                                "(sigma_1 - sigma_3) / 2\",\n  \"peak\": {},\n  \"peak_through_origin\": {},\n  "
-                                "\"final\": {},\n  \"final_through_origin\": {},\n  \"wall_seconds\": {}\n}}\n",
-                                envelope_json(out.peak), envelope_json(out.peak_through_origin),
-                                envelope_json(out.final), envelope_json(out.final_through_origin),
-                                number(series.wall_seconds()))});
+  write_atomically(
+      req.run.directory / "triaxial_envelope.json",
+      {fmt::format("{{\n  \"format\": \"sigran.triaxial_series.v1\",\n  \"units\": \"Pa, degrees; "
+                   "envelope t = c' cos(phi') + s sin(phi'), s = (sigma_1 + sigma_3) / 2, t = "
+                   "(sigma_1 - sigma_3) / 2\",\n  \"peak\": {},\n  \"peak_through_origin\": {},\n  "
+                   "\"final\": {},\n  \"final_through_origin\": {},\n  \"wall_seconds\": {}\n}}\n",
+                   envelope_json(out.peak), envelope_json(out.peak_through_origin), envelope_json(out.final),
+                   envelope_json(out.final_through_origin), number(series.wall_seconds()))});
   series.finish();
   log << fmt::format(
       "triaxial series: peak envelope phi' {:.2f} +- {:.2f} deg, c' {:.3g} +- {:.2g} kPa (through the origin "
       "{:.2f} deg); final states phi' {:.2f} +- {:.2f} deg, c' {:.3g} kPa (through the origin {:.2f} deg)\n",
       out.peak.friction_angle_deg, out.peak.friction_angle_se_deg, out.peak.cohesion_pa / 1e3,
       out.peak.cohesion_se_pa / 1e3, out.peak_through_origin.friction_angle_deg, out.final.friction_angle_deg,
-      out.final.friction_angle_se_deg, out.final.cohesion_pa / 1e3, out.final_through_origin.friction_angle_deg);
+      out.final.friction_angle_se_deg, out.final.cohesion_pa / 1e3,
+      out.final_through_origin.friction_angle_deg);
   series.draw("plot_triaxial.py", "triaxial_series.png");
   return out;
 }

@@ -31,8 +31,8 @@ constexpr std::string_view kBoxKeys[] = {"length", "width", "lower_height", "per
                                          "wall_thickness"};
 constexpr std::string_view kMaterialKeys[] = {"youngs_modulus", "shear_modulus", "poisson_ratio", "density"};
 constexpr std::string_view kContactKeys[] = {
-    "sliding_friction", "wall_friction",        "rolling_friction",      "damping_ratio",
-    "restitution",      "restitution_model",    "damping_integration",   "model",
+    "sliding_friction", "wall_friction",        "rolling_friction",     "damping_ratio",
+    "restitution",      "restitution_model",    "damping_integration",  "model",
     "normal_stiffness", "tangential_stiffness", "wall_normal_stiffness"};
 constexpr std::string_view kSampleKeys[] = {"sizes",
                                             "size_scale",
@@ -455,7 +455,8 @@ void read_triaxial(const TableReader& top, const TableReader& box, ShearSeriesCo
   }
   for (std::size_t k = 0; k < c.triaxial_confining_stresses.size(); ++k) {
     const double x = c.triaxial_confining_stresses[k];
-    t.require("confining_stress", std::isfinite(x) && x > 0.0 && x < 1e9, "must be positive and below 1e9 (Pa)");
+    t.require("confining_stress", std::isfinite(x) && x > 0.0 && x < 1e9,
+              "must be positive and below 1e9 (Pa)");
     if (k > 0)
       t.require("confining_stress", x > c.triaxial_confining_stresses[k - 1],
                 "must ascend (each stress once): the series' tests run in that order");
