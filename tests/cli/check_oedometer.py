@@ -26,8 +26,6 @@ SETS = ["box.width=0.01", "grain.youngs_modulus=5e8", "box.length=0.02", "box.lo
 CHECK = LabCheck("check_oedometer", SETS)
 
 
-
-
 def main():
     sigran, config, work = sys.argv[1], sys.argv[2], sys.argv[3]
     env = CHECK.start(work)

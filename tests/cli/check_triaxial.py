@@ -28,8 +28,6 @@ SETS = ["box.length=0.012", "box.width=0.012", "box.lower_height=0.018", "sample
 CHECK = LabCheck("check_triaxial", SETS)
 
 
-
-
 def main():
     sigran, config, work = sys.argv[1], sys.argv[2], sys.argv[3]
     env = CHECK.start(work)
